@@ -1,0 +1,297 @@
+"""Rovers, tasks and the frozen, validated :class:`Problem` every part receives.
+
+The cost model is the one of DESIGN.md: a rover's route is an open path that
+starts at the rover's position and ends at its last task; its cost is the sum
+of the leg distances divided by the rover's speed plus the sum of the task
+durations.  A task may require an instrument; a rover whose ``instruments`` is
+``None`` can do any task.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import numpy as np
+
+from marsmarket.errors import InputError
+
+__all__ = ["Rover", "Task", "Problem", "MAX_MAGNITUDE"]
+
+#: Largest accepted coordinate, speed, duration or field size.  Beyond it
+#: distances lose all precision (and squares overflow), so it is bad input.
+MAX_MAGNITUDE = 1e9
+
+
+def _check_id(value: object, field_name: str) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise InputError(f"must be a non-empty string, got {value!r}", field=field_name)
+    if len(value) > 256:
+        raise InputError("must be at most 256 characters", field=field_name)
+    return value
+
+
+def _check_number(
+    value: object, field_name: str, *, low: float | None = None, strict: bool = False
+) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InputError(f"must be a number, got {type(value).__name__}", field=field_name)
+    x = float(value)
+    if not math.isfinite(x):
+        raise InputError(f"must be finite, got {x}", field=field_name)
+    if abs(x) > MAX_MAGNITUDE:
+        raise InputError(f"must be at most {MAX_MAGNITUDE:g} in magnitude, got {x:g}", field=field_name)
+    if low is not None and (x <= low if strict else x < low):
+        raise InputError(f"must be {'>' if strict else '>='} {low:g}, got {x:g}", field=field_name)
+    return x
+
+
+@dataclass(frozen=True, slots=True)
+class Rover:
+    """A rover: where it starts, how fast it drives, what it carries.
+
+    Parameters
+    ----------
+    id
+        Unique rover id.
+    x, y
+        Start position in metres.
+    speed
+        Driving speed in m/s, > 0.
+    instruments
+        Instruments on board; ``None`` means it can do any task.
+
+    Examples
+    --------
+    >>> Rover("r1", 50.0, 50.0, instruments=frozenset({"spectrometer"})).speed
+    1.0
+    """
+
+    id: str
+    x: float
+    y: float
+    speed: float = 1.0
+    instruments: frozenset[str] | None = None
+
+    def __post_init__(self) -> None:
+        _check_id(self.id, "id")
+        object.__setattr__(self, "x", _check_number(self.x, "x"))
+        object.__setattr__(self, "y", _check_number(self.y, "y"))
+        object.__setattr__(self, "speed", _check_number(self.speed, "speed", low=0.0, strict=True))
+        if self.instruments is not None:
+            if isinstance(self.instruments, str) or not isinstance(self.instruments, Iterable):
+                raise InputError("must be a list of strings", field="instruments")
+            items = list(self.instruments)
+            for i, name in enumerate(items):
+                _check_id(name, f"instruments[{i}]")
+            object.__setattr__(self, "instruments", frozenset(items))
+
+    def can_do(self, task: Task) -> bool:
+        """Whether this rover carries the instrument ``task`` needs.
+
+        Examples
+        --------
+        >>> Rover("r", 0, 0, instruments=frozenset()).can_do(Task("t", 1, 1, instrument="drill"))
+        False
+        """
+        return self.instruments is None or task.instrument is None or task.instrument in self.instruments
+
+
+@dataclass(frozen=True, slots=True)
+class Task:
+    """A task: a place to go, how long the work takes there, what it needs.
+
+    Examples
+    --------
+    >>> Task("rock-01", 12.0, 80.0, duration=5.0).duration
+    5.0
+    """
+
+    id: str
+    x: float
+    y: float
+    duration: float = 0.0
+    instrument: str | None = None
+
+    def __post_init__(self) -> None:
+        _check_id(self.id, "id")
+        object.__setattr__(self, "x", _check_number(self.x, "x"))
+        object.__setattr__(self, "y", _check_number(self.y, "y"))
+        object.__setattr__(self, "duration", _check_number(self.duration, "duration", low=0.0))
+        if self.instrument is not None:
+            _check_id(self.instrument, "instrument")
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
+def _unique_ids(items: Sequence[Rover] | Sequence[Task], what: str) -> Mapping[str, int]:
+    index: dict[str, int] = {}
+    for i, item in enumerate(items):
+        if item.id in index:
+            raise InputError(f"duplicate id {item.id!r} (also {what}[{index[item.id]}])", field=f"{what}[{i}].id")
+        index[item.id] = i
+    return MappingProxyType(index)
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A multi-rover task allocation problem: frozen, validated, precomputed.
+
+    Construction validates everything (an object that exists is valid) and
+    precomputes read-only numpy arrays that every algorithm uses.
+
+    Parameters
+    ----------
+    rovers
+        At least one rover, unique ids.
+    tasks
+        Tasks, unique ids (may be empty).
+    name
+        Optional scenario name.
+    width, height
+        Field size in metres (for plots and generators).
+
+    Attributes
+    ----------
+    dist : ndarray, shape (n, n)
+        Euclidean distance between tasks.
+    start_dist : ndarray, shape (m, n)
+        Distance from each rover's start to each task.
+    speeds : ndarray, shape (m,)
+    durations : ndarray, shape (n,)
+    capable : ndarray of bool, shape (m, n)
+        ``capable[r, t]``: rover r has the instrument task t needs.
+
+    Examples
+    --------
+    >>> p = Problem((Rover("r1", 0, 0),), (Task("a", 3, 4, duration=1.0),))
+    >>> float(p.start_dist[0, 0]), p.route_cost(0, [0])
+    (5.0, 6.0)
+    """
+
+    rovers: tuple[Rover, ...]
+    tasks: tuple[Task, ...]
+    name: str = ""
+    width: float = 100.0
+    height: float = 100.0
+    rover_index: Mapping[str, int] = field(init=False, repr=False, compare=False)
+    task_index: Mapping[str, int] = field(init=False, repr=False, compare=False)
+    task_xy: np.ndarray = field(init=False, repr=False, compare=False)
+    rover_xy: np.ndarray = field(init=False, repr=False, compare=False)
+    dist: np.ndarray = field(init=False, repr=False, compare=False)
+    start_dist: np.ndarray = field(init=False, repr=False, compare=False)
+    speeds: np.ndarray = field(init=False, repr=False, compare=False)
+    durations: np.ndarray = field(init=False, repr=False, compare=False)
+    capable: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        rovers = tuple(self.rovers)
+        tasks = tuple(self.tasks)
+        for i, r in enumerate(rovers):
+            if not isinstance(r, Rover):
+                raise InputError(f"must be a Rover, got {type(r).__name__}", field=f"rovers[{i}]")
+        for i, t in enumerate(tasks):
+            if not isinstance(t, Task):
+                raise InputError(f"must be a Task, got {type(t).__name__}", field=f"tasks[{i}]")
+        if not rovers:
+            raise InputError("at least one rover is required", field="rovers")
+        if not isinstance(self.name, str):
+            raise InputError(f"must be a string, got {type(self.name).__name__}", field="name")
+        width = _check_number(self.width, "field.width", low=0.0, strict=True)
+        height = _check_number(self.height, "field.height", low=0.0, strict=True)
+        set_ = object.__setattr__
+        set_(self, "rovers", rovers)
+        set_(self, "tasks", tasks)
+        set_(self, "width", width)
+        set_(self, "height", height)
+        set_(self, "rover_index", _unique_ids(rovers, "rovers"))
+        set_(self, "task_index", _unique_ids(tasks, "tasks"))
+
+        txy = np.array([[t.x, t.y] for t in tasks], dtype=float).reshape(len(tasks), 2)
+        rxy = np.array([[r.x, r.y] for r in rovers], dtype=float).reshape(len(rovers), 2)
+        dist = np.sqrt(((txy[:, None, :] - txy[None, :, :]) ** 2).sum(axis=2))
+        start = np.sqrt(((rxy[:, None, :] - txy[None, :, :]) ** 2).sum(axis=2))
+        capable = np.array([[r.can_do(t) for t in tasks] for r in rovers], dtype=bool).reshape(
+            len(rovers), len(tasks)
+        )
+        set_(self, "task_xy", _readonly(txy))
+        set_(self, "rover_xy", _readonly(rxy))
+        set_(self, "dist", _readonly(dist))
+        set_(self, "start_dist", _readonly(start))
+        set_(self, "speeds", _readonly(np.array([r.speed for r in rovers], dtype=float)))
+        set_(self, "durations", _readonly(np.array([t.duration for t in tasks], dtype=float)))
+        set_(self, "capable", _readonly(capable))
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_tasks(self) -> int:
+        """Number of tasks."""
+        return len(self.tasks)
+
+    @property
+    def n_rovers(self) -> int:
+        """Number of rovers."""
+        return len(self.rovers)
+
+    @property
+    def unassignable(self) -> tuple[str, ...]:
+        """Ids of tasks that no rover can do (the problem is then infeasible).
+
+        Examples
+        --------
+        >>> Problem((Rover("r", 0, 0, instruments=frozenset()),), (Task("t", 1, 1, instrument="x"),)).unassignable
+        ('t',)
+        """
+        if self.n_tasks == 0:
+            return ()
+        none = ~self.capable.any(axis=0)
+        return tuple(self.tasks[i].id for i in np.flatnonzero(none))
+
+    # ------------------------------------------------------------------- cost
+    def route_distance(self, rover: int, route: Sequence[int]) -> float:
+        """Length in metres of the open path from rover ``rover`` through ``route``.
+
+        Examples
+        --------
+        >>> p = Problem((Rover("r", 0, 0),), (Task("a", 3, 4), Task("b", 3, 0)))
+        >>> p.route_distance(0, [0, 1])
+        9.0
+        """
+        if len(route) == 0:
+            return 0.0
+        idx = np.asarray(route, dtype=np.intp)
+        return float(self.start_dist[rover, idx[0]] + self.dist[idx[:-1], idx[1:]].sum())
+
+    def route_travel(self, rover: int, route: Sequence[int]) -> float:
+        """Travel time (s) of the route: distance over the rover's speed."""
+        return self.route_distance(rover, route) / float(self.speeds[rover])
+
+    def route_cost(self, rover: int, route: Sequence[int]) -> float:
+        """Cost (s) of the route: travel time plus task durations.
+
+        Examples
+        --------
+        >>> p = Problem((Rover("r", 0, 0, speed=2.0),), (Task("a", 3, 4, duration=5.0),))
+        >>> p.route_cost(0, [0])
+        7.5
+        """
+        if len(route) == 0:
+            return 0.0
+        idx = np.asarray(route, dtype=np.intp)
+        return self.route_travel(rover, route) + float(self.durations[idx].sum())
+
+    def describe(self) -> str:
+        """One line: name, sizes.
+
+        Examples
+        --------
+        >>> Problem((Rover("r", 0, 0),), (), name="demo").describe()
+        'demo: 0 tasks, 1 rovers, field 100 x 100 m'
+        """
+        name = self.name or "problem"
+        return f"{name}: {self.n_tasks} tasks, {self.n_rovers} rovers, field {self.width:g} x {self.height:g} m"

@@ -1,0 +1,1 @@
+"""Plan checks, market invariants, hypothesis strategies and certificates."""
