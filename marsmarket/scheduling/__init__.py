@@ -1,0 +1,25 @@
+"""Per-rover scheduling: route cost, insertion and removal, WHISTLING."""
+
+from marsmarket.scheduling.routes import Geometry, local_search, path_length
+from marsmarket.scheduling.scheduler import (
+    InsertionScheduler,
+    Scheduler,
+    SchedulerSpec,
+    WhistlingScheduler,
+    make_scheduler,
+)
+from marsmarket.scheduling.whistling import WhistlingParams, dominance_tournament, whistling
+
+__all__ = [
+    "Geometry",
+    "InsertionScheduler",
+    "Scheduler",
+    "SchedulerSpec",
+    "WhistlingParams",
+    "WhistlingScheduler",
+    "dominance_tournament",
+    "local_search",
+    "make_scheduler",
+    "path_length",
+    "whistling",
+]

@@ -1,0 +1,209 @@
+"""The scheduler of one rover: the trader's oracle for feasibility and cost.
+
+It answers the RoboTrader's questions (Goldberg et al. 2003, Sec. 3): can
+this rover do the task, what does adding it cost, what does removing one
+save; and it keeps the rover's schedule, an open path from its position.
+
+Prices are conservative estimates the market can rely on: the cost of adding
+a task is its cheapest insertion into the current schedule, the saving of
+removing one is splicing it out.  After every change the schedule is
+re-optimised starting from exactly that route, so the real cost is never
+above the estimate; this is what makes every accepted trade lower the true
+total cost.
+
+Two schedulers share this interface:
+
+* :class:`WhistlingScheduler` re-optimises with WHISTLING (VBSS) after each
+  change (the paper's scheduler);
+* :class:`InsertionScheduler` only inserts and splices (deterministic
+  cheapest insertion, a fast baseline).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, Protocol
+
+import numpy as np
+
+from marsmarket.errors import InputError
+from marsmarket.scheduling.routes import Geometry, cheapest_insertion, insertion_deltas, path_length, removal_delta
+from marsmarket.scheduling.whistling import WhistlingParams, whistling
+
+__all__ = ["Scheduler", "InsertionScheduler", "WhistlingScheduler", "SchedulerSpec", "make_scheduler"]
+
+
+class Scheduler(Protocol):
+    """What a RoboTrader asks of its rover's scheduler (task indices, seconds)."""
+
+    rover: int
+
+    @property
+    def route(self) -> tuple[int, ...]:
+        """The current schedule (task indices in execution order)."""
+        ...
+
+    def feasible(self, task: int) -> bool:
+        """Whether the rover can do ``task`` (it has the instrument)."""
+        ...
+
+    def cost(self) -> float:
+        """Cost (s) of the current schedule."""
+        ...
+
+    def add_costs(self, tasks: np.ndarray) -> np.ndarray:
+        """Marginal cost (s) of adding each task; ``inf`` where infeasible or held."""
+        ...
+
+    def removal_saving(self, task: int) -> float:
+        """Cost (s) saved by removing a held task."""
+        ...
+
+    def add(self, task: int) -> None:
+        """Add ``task`` to the schedule."""
+        ...
+
+    def remove(self, task: int) -> None:
+        """Remove ``task`` from the schedule."""
+        ...
+
+
+class _RouteScheduler:
+    """Shared state and pricing; subclasses decide how to re-optimise."""
+
+    def __init__(self, geo: Geometry, rover: int) -> None:
+        problem = geo.problem
+        if not 0 <= rover < problem.n_rovers:
+            raise InputError(f"no rover with index {rover}", field="rover")
+        self.geo = geo
+        self.rover = rover
+        self._speed = float(problem.speeds[rover])
+        self._durations = problem.durations
+        self._capable = problem.capable[rover]
+        self._route: list[int] = []
+        self._held: set[int] = set()
+
+    @property
+    def route(self) -> tuple[int, ...]:
+        return tuple(self._route)
+
+    def feasible(self, task: int) -> bool:
+        return bool(self._capable[task])
+
+    def cost(self) -> float:
+        if not self._route:
+            return 0.0
+        length = path_length(self.geo.start[self.rover], self.geo.d, self._route)
+        return length / self._speed + float(self._durations[self._route].sum())
+
+    def add_costs(self, tasks: np.ndarray) -> np.ndarray:
+        tasks = np.asarray(tasks, dtype=np.intp)
+        delta, _ = insertion_deltas(self.geo, self.rover, self._route, tasks)
+        out = delta / self._speed + self._durations[tasks]
+        out[~self._capable[tasks]] = np.inf
+        if self._held:
+            out[np.isin(tasks, list(self._held))] = np.inf
+        return out
+
+    def removal_saving(self, task: int) -> float:
+        pos = self._route.index(task)
+        return removal_delta(self.geo, self.rover, self._route, pos) / self._speed + float(self._durations[task])
+
+    def add(self, task: int) -> None:
+        if task in self._held:
+            raise ValueError(f"task {task} already scheduled on rover {self.rover}")
+        if not self._capable[task]:
+            raise ValueError(f"rover {self.rover} cannot do task {task}")
+        _, pos = cheapest_insertion(self.geo, self.rover, self._route, task)
+        self._route.insert(pos, task)
+        self._held.add(task)
+        self._reoptimise()
+
+    def remove(self, task: int) -> None:
+        self._route.remove(task)
+        self._held.discard(task)
+        self._reoptimise()
+
+    def _reoptimise(self) -> None:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+
+class InsertionScheduler(_RouteScheduler):
+    """Deterministic cheapest insertion and splicing, no re-optimisation.
+
+    Examples
+    --------
+    >>> from marsmarket.problem import Problem, Rover, Task
+    >>> p = Problem((Rover("r", 0, 0),), (Task("a", 2, 0), Task("b", 1, 0)))
+    >>> s = InsertionScheduler(Geometry(p), 0)
+    >>> s.add(0); s.add(1); s.route, s.cost()
+    ((1, 0), 2.0)
+    """
+
+    def _reoptimise(self) -> None:
+        return None
+
+
+class WhistlingScheduler(_RouteScheduler):
+    """Re-optimises the schedule with WHISTLING after every change.
+
+    Examples
+    --------
+    >>> from marsmarket.problem import Problem, Rover, Task
+    >>> p = Problem((Rover("r", 0, 0),), tuple(Task(str(i), float(i), 0.0) for i in (3, 1, 2)))
+    >>> s = WhistlingScheduler(Geometry(p), 0, WhistlingParams(iterations=4), np.random.default_rng(0))
+    >>> for t in range(3): s.add(t)
+    >>> s.route
+    (1, 2, 0)
+    """
+
+    def __init__(self, geo: Geometry, rover: int, params: WhistlingParams, rng: np.random.Generator) -> None:
+        super().__init__(geo, rover)
+        self.params = params
+        self.rng = rng
+
+    def _reoptimise(self) -> None:
+        if len(self._route) <= 2:
+            if len(self._route) == 2:
+                # two tasks: the better of the two orders, exactly
+                a, b = self._route
+                start = self.geo.start[self.rover]
+                if start[b] < start[a]:
+                    self._route.reverse()
+            return
+        self._route = whistling(
+            self.geo.start[self.rover], self.geo.d, self._route, self.params, self.rng, incumbent=self._route
+        )
+
+
+@dataclass(frozen=True)
+class SchedulerSpec:
+    """Which scheduler every rover runs, and its parameters.
+
+    Examples
+    --------
+    >>> SchedulerSpec("insertion").kind
+    'insertion'
+    """
+
+    kind: Literal["whistling", "insertion"] = "whistling"
+    whistling: WhistlingParams = field(default_factory=WhistlingParams)
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("whistling", "insertion"):
+            raise InputError(f"must be 'whistling' or 'insertion', got {self.kind!r}", field="scheduler")
+
+
+def make_scheduler(spec: SchedulerSpec, geo: Geometry, rover: int, rng: np.random.Generator) -> Scheduler:
+    """Build the scheduler ``spec`` names for one rover.
+
+    Examples
+    --------
+    >>> from marsmarket.problem import Problem, Rover
+    >>> s = make_scheduler(SchedulerSpec(), Geometry(Problem((Rover("r", 0, 0),), ())), 0, np.random.default_rng(0))
+    >>> type(s).__name__
+    'WhistlingScheduler'
+    """
+    if spec.kind == "insertion":
+        return InsertionScheduler(geo, rover)
+    return WhistlingScheduler(geo, rover, spec.whistling, rng)
