@@ -1,0 +1,245 @@
+"""The simulation clock and the in-process, deterministic message bus.
+
+SimPy-style: the whole event loop is a heap of timed callbacks and a
+``run_until``.  The simulation owns time; traders and layers only schedule
+callbacks and send messages, they never advance the clock.
+
+The bus delivers each message after a fixed latency and, on request (seeded),
+loses, duplicates, delays or reorders messages.  The same seed gives the
+same deliveries, bit for bit.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from marsmarket.errors import InputError
+
+__all__ = ["Simulation", "Faults", "Envelope", "Bus", "BusObserver", "SimBus"]
+
+
+class Simulation:
+    """A discrete-event clock: a heap of ``(time, seq, callback)``.
+
+    Examples
+    --------
+    >>> sim = Simulation()
+    >>> out = []
+    >>> sim.call_at(2.0, lambda: out.append(sim.now))
+    >>> sim.call_at(1.0, lambda: out.append(sim.now))
+    >>> sim.run_until(5.0); out, sim.now
+    ([1.0, 2.0], 5.0)
+    """
+
+    def __init__(self, start: float = 0.0) -> None:
+        self.now = float(start)
+        self._heap: list[tuple[float, int, Callable[[], None]]] = []
+        self._seq = itertools.count()
+
+    def call_at(self, when: float, callback: Callable[[], None]) -> None:
+        """Run ``callback`` at simulated time ``when`` (not before now)."""
+        heapq.heappush(self._heap, (max(float(when), self.now), next(self._seq), callback))
+
+    def call_later(self, delay: float, callback: Callable[[], None]) -> None:
+        """Run ``callback`` ``delay`` seconds from now."""
+        self.call_at(self.now + delay, callback)
+
+    def pending(self) -> int:
+        """Number of scheduled callbacks."""
+        return len(self._heap)
+
+    def next_time(self) -> float:
+        """Time of the next callback (``inf`` when none)."""
+        return self._heap[0][0] if self._heap else math.inf
+
+    def step(self) -> bool:
+        """Run the next callback; return False when there is none."""
+        if not self._heap:
+            return False
+        when, _, callback = heapq.heappop(self._heap)
+        self.now = when
+        callback()
+        return True
+
+    def run_until(self, until: float) -> None:
+        """Run every callback due up to ``until``, then set the clock to it."""
+        while self._heap and self._heap[0][0] <= until:
+            self.step()
+        self.now = max(self.now, float(until))
+
+
+@dataclass(frozen=True)
+class Faults:
+    """Seeded message faults of the in-process bus.
+
+    Parameters
+    ----------
+    loss
+        Probability that a message is lost, in [0, 0.95].
+    duplicate
+        Probability that a delivered message arrives a second time.
+    delay
+        Largest extra delay (s) added uniformly at random to a delivery.
+    reorder
+        Add a random jitter of up to 10 latencies to each delivery, so that
+        messages overtake each other.
+    seed
+        Seed of the fault draws.
+
+    Examples
+    --------
+    >>> Faults(loss=0.3, duplicate=0.1).any()
+    True
+    >>> Faults(loss=1.5)
+    Traceback (most recent call last):
+        ...
+    marsmarket.errors.InputError: loss: must be a probability in [0, 0.95], got 1.5
+    """
+
+    loss: float = 0.0
+    duplicate: float = 0.0
+    delay: float = 0.0
+    reorder: bool = False
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name, top in (("loss", 0.95), ("duplicate", 1.0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0.0 <= float(v) <= top):
+                raise InputError(f"must be a probability in [0, {top:g}], got {v!r}", field=name)
+        if isinstance(self.delay, bool) or not isinstance(self.delay, (int, float)) or not (0 <= self.delay <= 1e6):
+            raise InputError(f"must be a number of seconds in [0, 1e6], got {self.delay!r}", field="delay")
+
+    def any(self) -> bool:
+        """Whether any fault is switched on."""
+        return self.loss > 0 or self.duplicate > 0 or self.delay > 0 or self.reorder
+
+
+@dataclass(frozen=True, slots=True)
+class Envelope:
+    """One message in transit: who, to whom, what, when."""
+
+    seq: int
+    sender: str
+    recipient: str
+    message: Any
+    sent_at: float
+    deliver_at: float
+    copy: int = 0
+
+
+class BusObserver:
+    """Callbacks of a bus; every method is a no-op to override."""
+
+    def on_send(self, env: Envelope) -> None:
+        """A message was handed to the bus."""
+
+    def on_deliver(self, env: Envelope) -> None:
+        """A message was delivered (after its handler ran)."""
+
+    def on_drop(self, env: Envelope, reason: str) -> None:
+        """A message was lost (``"loss"``) or had no live recipient (``"down"``)."""
+
+
+class Bus(Protocol):
+    """A message transport between named parties."""
+
+    def send(self, sender: str, recipient: str, message: Any) -> None:
+        """Hand ``message`` to the transport for ``recipient``."""
+        ...
+
+
+Handler = Callable[[Envelope], None]
+
+
+class SimBus:
+    """In-process bus on a :class:`Simulation` clock, with seeded faults.
+
+    Examples
+    --------
+    >>> sim = Simulation(); bus = SimBus(sim, latency=0.5)
+    >>> got = []
+    >>> bus.register("b", lambda env: got.append((sim.now, env.message)))
+    >>> bus.send("a", "b", "hello"); sim.run_until(1.0); got
+    [(0.5, 'hello')]
+    """
+
+    def __init__(
+        self,
+        sim: Simulation,
+        faults: Faults | None = None,
+        latency: float = 0.05,
+        observer: BusObserver | None = None,
+    ) -> None:
+        if not (0.0 <= latency <= 1e6):
+            raise InputError(f"must be in [0, 1e6] s, got {latency}", field="latency")
+        self.sim = sim
+        self.faults = faults or Faults()
+        self.latency = float(latency)
+        self.observer = observer or BusObserver()
+        self._rng = np.random.default_rng(self.faults.seed)
+        self._handlers: dict[str, Handler] = {}
+        self._down: set[str] = set()
+        self._seq = itertools.count()
+        self.sent = self.delivered = self.lost = self.duplicated = 0
+
+    def register(self, name: str, handler: Handler) -> None:
+        """Deliver messages addressed to ``name`` to ``handler``."""
+        self._handlers[name] = handler
+        self._down.discard(name)
+
+    def set_down(self, name: str, down: bool = True) -> None:
+        """Mark a party dead (messages to it are dropped) or alive again."""
+        if down:
+            self._down.add(name)
+        else:
+            self._down.discard(name)
+
+    def _when(self) -> float:
+        f = self.faults
+        extra = 0.0
+        if f.delay > 0:
+            extra += float(self._rng.random()) * f.delay
+        if f.reorder:
+            extra += float(self._rng.random()) * 10.0 * max(self.latency, 0.01)
+        return self.sim.now + self.latency + extra
+
+    def send(self, sender: str, recipient: str, message: Any) -> None:
+        """Send one message; faults are drawn now, in a fixed order."""
+        self.sent += 1
+        f = self.faults
+        seq = next(self._seq)
+        env = Envelope(seq, sender, recipient, message, self.sim.now, self._when())
+        self.observer.on_send(env)
+        if f.loss > 0 and float(self._rng.random()) < f.loss:
+            self.lost += 1
+            self.observer.on_drop(env, "loss")
+            return
+        self._schedule(env)
+        if f.duplicate > 0 and float(self._rng.random()) < f.duplicate:
+            self.duplicated += 1
+            dup = Envelope(seq, sender, recipient, message, self.sim.now, self._when() + self.latency, copy=1)
+            self._schedule(dup)
+
+    def _schedule(self, env: Envelope) -> None:
+        self.sim.call_at(env.deliver_at, lambda: self._deliver(env))
+
+    def _deliver(self, env: Envelope) -> None:
+        handler = self._handlers.get(env.recipient)
+        if handler is None or env.recipient in self._down:
+            self.observer.on_drop(env, "down")
+            return
+        self.delivered += 1
+        handler(env)
+        self.observer.on_deliver(env)
+
+    def stats(self) -> dict[str, int]:
+        """Counts of sent, delivered, lost and duplicated messages."""
+        return {"sent": self.sent, "delivered": self.delivered, "lost": self.lost, "duplicated": self.duplicated}

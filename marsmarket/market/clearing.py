@@ -1,0 +1,112 @@
+"""Clearing rules: who wins what at the close of an auction.
+
+Pure functions of the bids, so they can be tested and swapped on their own.
+Ties break deterministically: lower price, then lower task index, then
+bidder name.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from marsmarket.market.messages import Bid
+from marsmarket.problem import Problem
+
+__all__ = ["clear_optrader", "clear_robotrader", "clear_random"]
+
+Choice = tuple[str, str, float]  # (buyer, task, price)
+
+
+def clear_optrader(
+    bids: Mapping[str, Bid], offered: Sequence[str], mapa: int, task_index: Mapping[str, int]
+) -> list[Choice]:
+    """Award up to ``mapa`` tasks to the lowest bids, at most one per bidder.
+
+    The OpTrader's reserve is unbounded, so every finite bid is acceptable;
+    awards are made greedily from the lowest bid up.
+
+    Examples
+    --------
+    >>> b = {"r1": Bid(1, "r1", (("a", 5.0), ("b", 2.0))), "r2": Bid(1, "r2", (("b", 3.0),))}
+    >>> clear_optrader(b, ("a", "b"), 2, {"a": 0, "b": 1})
+    [('r1', 'b', 2.0)]
+    >>> clear_optrader(b, ("a", "b"), 1, {"a": 0, "b": 1})
+    [('r1', 'b', 2.0)]
+    """
+    offer = set(offered)
+    entries = sorted(
+        (price, task_index[t], bidder, t)
+        for bidder, bid in bids.items()
+        for t, price in bid.prices
+        if t in offer and np.isfinite(price)
+    )
+    out: list[Choice] = []
+    used_bidders: set[str] = set()
+    used_tasks: set[str] = set()
+    for price, _, bidder, task in entries:
+        if len(out) >= mapa:
+            break
+        if bidder in used_bidders or task in used_tasks:
+            continue
+        out.append((bidder, task, float(price)))
+        used_bidders.add(bidder)
+        used_tasks.add(task)
+    return out
+
+
+def clear_robotrader(bids: Mapping[str, Bid], reserves: Mapping[str, float], task_index: Mapping[str, int]) -> Choice | None:
+    """The single most profitable sale: a bid strictly below the task's reserve.
+
+    Examples
+    --------
+    >>> b = {"r2": Bid(1, "r2", (("a", 4.0), ("b", 9.0)))}
+    >>> clear_robotrader(b, {"a": 5.0, "b": 8.0}, {"a": 0, "b": 1})
+    ('r2', 'a', 4.0)
+    >>> clear_robotrader(b, {"a": 3.0}, {"a": 0, "b": 1}) is None
+    True
+    """
+    best: tuple[float, int, str, str, float] | None = None
+    for bidder, bid in bids.items():
+        for task, price in bid.prices:
+            reserve = reserves.get(task)
+            if reserve is None or not price < reserve:
+                continue
+            key = (-(reserve - price), task_index[task], bidder, task, float(price))
+            if best is None or key < best:
+                best = key
+    if best is None:
+        return None
+    return best[2], best[3], best[4]
+
+
+def clear_random(
+    problem: Problem, offered: Sequence[str], rover_names: Sequence[str], mapa: int, rng: np.random.Generator
+) -> list[Choice]:
+    """OTrand: up to ``mapa`` random tasks, each to a random capable rover (one per rover).
+
+    No bids are taken, so no price is paid (price 0).
+
+    Examples
+    --------
+    >>> from marsmarket.problem import Problem, Rover, Task
+    >>> p = Problem((Rover("r1", 0, 0), Rover("r2", 1, 1)), (Task("a", 2, 2), Task("b", 3, 3)))
+    >>> out = clear_random(p, ("a", "b"), ["r1", "r2"], 2, np.random.default_rng(0))
+    >>> sorted(t for _, t, _ in out), len({r for r, _, _ in out})
+    (['a', 'b'], 2)
+    """
+    out: list[Choice] = []
+    used: set[str] = set()
+    for i in rng.permutation(len(offered)).tolist():
+        if len(out) >= mapa:
+            break
+        task = offered[i]
+        col = problem.task_index[task]
+        able = [r for k, r in enumerate(rover_names) if problem.capable[k, col] and r not in used]
+        if not able:
+            continue
+        buyer = able[int(rng.integers(len(able)))]
+        used.add(buyer)
+        out.append((buyer, task, 0.0))
+    return out

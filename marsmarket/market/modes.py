@@ -1,0 +1,121 @@
+"""The paper's auction modes and the market's configuration."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+from marsmarket.errors import InputError
+from marsmarket.scheduling.scheduler import SchedulerSpec
+
+__all__ = ["Mode", "MarketConfig", "MODES"]
+
+
+class Mode(str, Enum):
+    """Who auctions when (Goldberg et al. 2003, Sec. 5).
+
+    * ``NRTA``: RoboTraders never auction; the OpTrader auctions by bids.
+    * ``OTRAND``: the OpTrader takes its turns as in OTnorm but awards each
+      task to a random capable rover; RoboTraders then trade as usual.
+    * ``OTFIRST``: the OpTrader sells all its tasks before any RoboTrader
+      auctions.
+    * ``OTNORM``: the OpTrader takes its turn like every RoboTrader.
+    * ``OTAFTER``: the OpTrader auctions only after a round with no award.
+    * ``BASELINE``: the paper's baseline, OTrand with NRTA (random awards,
+      no re-trading).
+    """
+
+    NRTA = "nrta"
+    OTRAND = "otrand"
+    OTFIRST = "otfirst"
+    OTNORM = "otnorm"
+    OTAFTER = "otafter"
+    BASELINE = "nrta-otrand"
+
+    @property
+    def robots_auction(self) -> bool:
+        """Whether RoboTraders hold auctions in this mode."""
+        return self not in (Mode.NRTA, Mode.BASELINE)
+
+    @property
+    def random_awards(self) -> bool:
+        """Whether the OpTrader awards at random instead of by bids."""
+        return self in (Mode.OTRAND, Mode.BASELINE)
+
+    @classmethod
+    def parse(cls, value: str | Mode) -> Mode:
+        """The mode named ``value`` (case-insensitive).
+
+        Examples
+        --------
+        >>> Mode.parse("OTnorm")
+        <Mode.OTNORM: 'otnorm'>
+        """
+        if isinstance(value, Mode):
+            return value
+        try:
+            return cls(str(value).lower())
+        except ValueError:
+            names = ", ".join(m.value for m in cls)
+            raise InputError(f"unknown mode {value!r} (one of {names})", field="mode") from None
+
+
+#: The paper's five modes, in Table 1's order.
+MODES = (Mode.NRTA, Mode.OTRAND, Mode.OTFIRST, Mode.OTNORM, Mode.OTAFTER)
+
+
+def _positive(name: str, value: object, *, zero: bool = False) -> None:
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(float(value))
+    if not ok or (float(value) < 0 if zero else float(value) <= 0) or float(value) > 1e9:  # type: ignore[arg-type]
+        raise InputError(f"must be a finite number {'>=' if zero else '>'} 0, got {value!r}", field=name)
+
+
+@dataclass(frozen=True)
+class MarketConfig:
+    """Parameters of a market run, apart from the mode, MAPA and seed.
+
+    Parameters
+    ----------
+    epsilon
+        A bidder's markup: it bids cost + epsilon and pockets epsilon (s).
+    auction_seconds
+        Simulated duration of one auction (the paper: 8 s).
+    latency
+        One-way message latency of the bus (s).
+    ack_timeout
+        A seller resends an unacknowledged award after this long (s).
+    max_rounds
+        Safety cap on rounds; a run that hits it reports ``quiescent=False``.
+    scheduler
+        The scheduler every rover runs.
+
+    Examples
+    --------
+    >>> MarketConfig(epsilon=0.5).auction_seconds
+    8.0
+    >>> MarketConfig(epsilon=-1)
+    Traceback (most recent call last):
+        ...
+    marsmarket.errors.InputError: epsilon: must be a finite number >= 0, got -1
+    """
+
+    epsilon: float = 0.01
+    auction_seconds: float = 8.0
+    latency: float = 0.05
+    ack_timeout: float = 1.0
+    max_rounds: int = 100_000
+    scheduler: SchedulerSpec = field(default_factory=SchedulerSpec)
+
+    def __post_init__(self) -> None:
+        _positive("epsilon", self.epsilon, zero=True)
+        _positive("auction_seconds", self.auction_seconds)
+        _positive("latency", self.latency, zero=True)
+        _positive("ack_timeout", self.ack_timeout)
+        if not isinstance(self.max_rounds, int) or isinstance(self.max_rounds, bool) or self.max_rounds < 1:
+            raise InputError(f"must be an integer >= 1, got {self.max_rounds!r}", field="max_rounds")
+        if self.latency * 2 >= self.auction_seconds:
+            raise InputError(
+                f"must be shorter than half an auction ({self.auction_seconds / 2:g} s), got {self.latency}",
+                field="latency",
+            )

@@ -1,0 +1,142 @@
+"""The result of a market run, and the monitor hook that observes one."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from marsmarket.bus.sim import Envelope
+from marsmarket.plan import Plan, PlanCost
+from marsmarket.problem import Problem
+
+if TYPE_CHECKING:
+    from marsmarket.market.session import MarketSession
+    from marsmarket.market.traders import AuctionRecord
+
+__all__ = ["MarketMonitor", "MarketResult"]
+
+
+class MarketMonitor:
+    """Callbacks of a market session; every method is a no-op to override.
+
+    ``verify`` subclasses this to check invariants after every delivered
+    message and at the end of a run.
+    """
+
+    def on_message(self, session: MarketSession, env: Envelope) -> None:
+        """A message was delivered and handled."""
+
+    def on_drop(self, session: MarketSession, env: Envelope, reason: str) -> None:
+        """A message was lost or its recipient was down."""
+
+    def on_auction_open(self, session: MarketSession, record: AuctionRecord) -> None:
+        """An auction opened."""
+
+    def on_auction_close(self, session: MarketSession, record: AuctionRecord) -> None:
+        """An auction was cleared (its awards are sent)."""
+
+    def on_end(self, session: MarketSession, result: MarketResult) -> None:
+        """The run ended (quiescent or stopped by the round cap)."""
+
+
+@dataclass(frozen=True)
+class MarketResult:
+    """What a market run produced, with every cost recomputed from the Problem.
+
+    Attributes
+    ----------
+    plan
+        Routes at quiescence.
+    auctions
+        Auctions held (turns of a trader that had something to sell).
+    awards
+        Awards made: ``op_awards`` by the OpTrader, ``trades`` between rovers.
+    quiescent
+        Whether quiescence was reached (False only if the round cap hit).
+    auction_time
+        Simulated seconds from the first auction to quiescence.
+    unassigned
+        Tasks no rover can do (they stay with the OpTrader).
+    """
+
+    problem: Problem = field(repr=False)
+    plan: Plan
+    mode: str
+    mapa: int
+    seed: int
+    epsilon: float
+    scheduler: str
+    auctions: int
+    awards: int
+    op_awards: int
+    trades: int
+    rounds: int
+    quiescent: bool
+    auction_time: float
+    unassigned: tuple[str, ...]
+    messages: Mapping[str, int]
+    ledger_balanced: bool
+    wall_time: float
+    faults: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def costs(self) -> PlanCost:
+        """All costs of the plan."""
+        return self.plan.evaluate(self.problem)
+
+    def cost(self) -> float:
+        """Total (min-sum) cost of the plan, s."""
+        return self.costs.total
+
+    def summary(self) -> str:
+        """A short human summary."""
+        c = self.costs
+        used = sum(1 for seq in self.plan.routes.values() if seq)
+        lines = [
+            f"{self.problem.describe()}",
+            f"market {self.mode} MAPA {self.mapa} seed {self.seed} (scheduler {self.scheduler}, epsilon {self.epsilon:g})",
+            f"  {'quiescent' if self.quiescent else 'NOT quiescent (round cap)'} after {self.auctions} auctions "
+            f"({self.op_awards} OpTrader awards, {self.trades} trades), auction time {self.auction_time:.1f} s",
+            f"  total cost {c.total:.2f} s (travel {c.travel:.2f} s), makespan {c.makespan:.2f} s, "
+            f"{used}/{self.problem.n_rovers} rovers used",
+            f"  messages {self.messages.get('sent', 0)} sent, {self.messages.get('lost', 0)} lost, "
+            f"{self.messages.get('duplicated', 0)} duplicated; wall time {self.wall_time * 1000:.0f} ms",
+        ]
+        if self.unassigned:
+            lines.append(f"  unassigned (no rover can do): {', '.join(self.unassigned)}")
+        for rover, seq in self.plan.routes.items():
+            lines.append(f"  {rover}: {len(seq)} tasks, {c.routes[rover]:.1f} s")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.summary()
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``marsmarket run --json`` object."""
+        c = self.costs
+        return {
+            "scenario": self.problem.name,
+            "mode": self.mode,
+            "mapa": self.mapa,
+            "seed": self.seed,
+            "epsilon": self.epsilon,
+            "scheduler": self.scheduler,
+            "total_cost": c.total,
+            "travel_cost": c.travel,
+            "makespan": c.makespan,
+            "route_costs": dict(c.routes),
+            "auctions": self.auctions,
+            "awards": self.awards,
+            "op_awards": self.op_awards,
+            "trades": self.trades,
+            "rounds": self.rounds,
+            "quiescent": self.quiescent,
+            "auction_time": self.auction_time,
+            "unassigned": list(self.unassigned),
+            "routes": {r: list(seq) for r, seq in self.plan.routes.items()},
+            "messages": dict(self.messages),
+            "ledger_balanced": self.ledger_balanced,
+            "faults": dict(self.faults),
+            "wall_time": self.wall_time,
+        }

@@ -1,0 +1,281 @@
+"""The round-robin market session: turns, auctions, quiescence.
+
+Goldberg et al. (2003, Sec. 4-5): traders take turns holding auctions; each
+auction takes a fixed time (8 s) during which bids come in over the bus; at
+its close the auctioneer clears it.  The OpTrader's place in the turn order
+is the auction mode.  The market is quiescent when the OpTrader holds no
+task a rover can do and a full round of turns passes with no award (and no
+award still in flight).  Execution starts then.
+
+The session owns the clock and the seeds; traders only react to messages
+and to the two calls of the turn protocol (open, clear).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+
+import numpy as np
+
+from marsmarket.bus.sim import BusObserver, Envelope, Faults, SimBus, Simulation
+from marsmarket.errors import InputError
+from marsmarket.market.ledger import Ledger
+from marsmarket.market.messages import Award
+from marsmarket.market.modes import MarketConfig, Mode
+from marsmarket.market.result import MarketMonitor, MarketResult
+from marsmarket.market.traders import OPTRADER, AuctionRecord, OpTrader, RoboTrader, Trader
+from marsmarket.plan import Plan
+from marsmarket.problem import Problem
+from marsmarket.scheduling.routes import Geometry
+from marsmarket.scheduling.scheduler import make_scheduler
+
+__all__ = ["MarketSession", "run_market"]
+
+
+class _Bridge(BusObserver):
+    """Forwards bus events to the session (for quiescence) and its monitor."""
+
+    def __init__(self, session: MarketSession) -> None:
+        self.session = session
+
+    def on_deliver(self, env: Envelope) -> None:
+        if isinstance(env.message, Award) and env.copy == 0:
+            self.session.note_ownership_change()
+        self.session.monitor.on_message(self.session, env)
+
+    def on_drop(self, env: Envelope, reason: str) -> None:
+        self.session.monitor.on_drop(self.session, env, reason)
+
+
+class MarketSession:
+    """One market run over an in-process bus.
+
+    Parameters
+    ----------
+    problem
+        The rovers and tasks.
+    mode
+        One of :class:`~marsmarket.market.modes.Mode` (or its name).
+    mapa
+        Most awards per OpTrader auction (>= 1).
+    seed
+        Seeds the schedulers and the OpTrader's random awards.
+    config
+        Epsilon, auction time, scheduler, ...
+    faults
+        Message faults of the bus (seeded on their own).
+    monitor
+        Observer of the run (invariant checks, traces).
+
+    Examples
+    --------
+    >>> from marsmarket.scenarios import mars
+    >>> res = MarketSession(mars(0, rocks=12, rovers=3), "nrta", mapa=3).run()
+    >>> res.auctions, res.quiescent, sorted(sum(res.plan.routes.values(), ())) == [t.id for t in mars(0, 12, 3).tasks]
+    (4, True, True)
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        mode: str | Mode = Mode.OTNORM,
+        mapa: int = 1,
+        seed: int = 0,
+        config: MarketConfig | None = None,
+        faults: Faults | None = None,
+        monitor: MarketMonitor | None = None,
+    ) -> None:
+        if isinstance(mapa, bool) or not isinstance(mapa, (int, np.integer)) or not 1 <= mapa <= 10_000:
+            raise InputError(f"must be an integer in [1, 10000], got {mapa!r}", field="mapa")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise InputError(f"must be an integer >= 0, got {seed!r}", field="seed")
+        names = [r.id for r in problem.rovers]
+        if OPTRADER in names:
+            raise InputError(f"rover id {OPTRADER!r} is reserved for the OpTrader", field="rovers")
+        self.problem = problem
+        self.mode = Mode.parse(mode)
+        self.mapa = int(mapa)
+        self.seed = int(seed)
+        self.config = config or MarketConfig()
+        self.faults = faults or Faults()
+        self.monitor = monitor or MarketMonitor()
+        self.sim = Simulation()
+        self.bus = SimBus(self.sim, self.faults, self.config.latency, _Bridge(self))
+        self.ledger = Ledger([OPTRADER, *names])
+        streams = np.random.SeedSequence(self.seed).spawn(1 + len(names))
+        geo = Geometry(problem)
+        cfg = self.config
+        self.robots: list[RoboTrader] = [
+            RoboTrader(
+                name,
+                self.sim,
+                self.bus,
+                self.ledger[name],
+                cfg.ack_timeout,
+                problem,
+                make_scheduler(cfg.scheduler, geo, k, np.random.default_rng(streams[1 + k])),
+                cfg.epsilon,
+            )
+            for k, name in enumerate(names)
+        ]
+        self.op = OpTrader(
+            self.sim,
+            self.bus,
+            self.ledger[OPTRADER],
+            cfg.ack_timeout,
+            problem,
+            self.mapa,
+            self.mode.random_awards,
+            np.random.default_rng(streams[0]),
+            names,
+        )
+        self.op.peers = list(names)
+        for r in self.robots:
+            r.peers = [n for n in names if n != r.name]
+        self.traders: dict[str, Trader] = {OPTRADER: self.op, **{r.name: r for r in self.robots}}
+        self.records: list[AuctionRecord] = []
+        self.turns_since_change = 0
+        self.rounds = 0
+
+    # ------------------------------------------------------------ helpers
+    def note_ownership_change(self) -> None:
+        """An award was sent or taken: the quiescence count starts again."""
+        self.turns_since_change = 0
+
+    def in_flight(self) -> list[Award]:
+        """Awards sent but not yet acknowledged."""
+        return [a for t in self.traders.values() for a in t.outbox.values()]
+
+    def holdings(self) -> dict[str, tuple[str, ...]]:
+        """Task ids held by each trader now."""
+        return {name: t.holdings() for name, t in self.traders.items()}
+
+    def plan(self) -> Plan:
+        """The rovers' current schedules as a plan."""
+        return Plan({r.name: r.holdings() for r in self.robots})
+
+    def _round_length(self) -> int:
+        m = len(self.robots)
+        if not self.mode.robots_auction:
+            return 1
+        if self.mode in (Mode.OTNORM, Mode.OTRAND):
+            return m + 1
+        return m
+
+    def _turns(self) -> Iterator[Trader]:
+        """The round-robin turn order of the mode (Sec. 5 of the paper)."""
+        op, robots = self.op, self.robots
+        mode = self.mode
+        if not mode.robots_auction:
+            while True:
+                self.rounds += 1
+                yield op
+        if mode is Mode.OTFIRST:
+            while op.offerable():
+                self.rounds += 1
+                yield op
+        while True:
+            self.rounds += 1
+            if mode in (Mode.OTNORM, Mode.OTRAND):
+                yield op
+            for r in robots:
+                yield r
+                if mode is Mode.OTAFTER and self.turns_since_change >= len(robots) and op.offerable():
+                    yield op
+
+    def _quiescent(self) -> bool:
+        return not self.op.offerable() and self.turns_since_change >= self._round_length()
+
+    def _auction(self, trader: Trader, auction_id: int) -> bool:
+        """Hold one auction if ``trader`` has something to sell; True if held."""
+        closes_at = self.sim.now + self.config.auction_seconds
+        rec = trader.open_auction(auction_id, closes_at)  # type: ignore[attr-defined]
+        if rec is None:
+            return False
+        self.monitor.on_auction_open(self, rec)
+        self.sim.run_until(closes_at)
+        trader.close_auction()  # type: ignore[attr-defined]
+        self.records.append(rec)
+        if rec.awards:
+            self.note_ownership_change()
+        self.monitor.on_auction_close(self, rec)
+        return True
+
+    def _settle(self) -> None:
+        """Run the clock until every award in flight is acknowledged."""
+        while self.in_flight() and self.sim.step():
+            pass
+
+    # ---------------------------------------------------------------- run
+    def run(self) -> MarketResult:
+        """Run auctions until quiescence (or the round cap) and report."""
+        wall = time.perf_counter()
+        auctions = 0
+        quiescent = False
+        max_turns = self.config.max_rounds * (len(self.robots) + 1)
+        turns = self._turns()
+        for _ in range(max_turns):
+            if self._quiescent():
+                self._settle()
+                if self._quiescent():
+                    quiescent = True
+                    break
+            trader = next(turns)
+            if self._auction(trader, auctions + 1):
+                auctions += 1
+            self.turns_since_change += 1
+        self._settle()
+        op_awards = sum(len(r.awards) for r in self.records if r.auctioneer == OPTRADER)
+        awards = sum(len(r.awards) for r in self.records)
+        result = MarketResult(
+            problem=self.problem,
+            plan=self.plan(),
+            mode=self.mode.value,
+            mapa=self.mapa,
+            seed=self.seed,
+            epsilon=self.config.epsilon,
+            scheduler=self.config.scheduler.kind,
+            auctions=auctions,
+            awards=awards,
+            op_awards=op_awards,
+            trades=awards - op_awards,
+            rounds=self.rounds,
+            quiescent=quiescent,
+            auction_time=float(self.sim.now),
+            unassigned=self.op.unassignable,
+            messages=self.bus.stats(),
+            ledger_balanced=self.ledger.balanced(),
+            wall_time=time.perf_counter() - wall,
+            faults={
+                "loss": self.faults.loss,
+                "duplicate": self.faults.duplicate,
+                "delay": self.faults.delay,
+                "reorder": self.faults.reorder,
+                "seed": self.faults.seed,
+            },
+        )
+        self.monitor.on_end(self, result)
+        return result
+
+
+def run_market(
+    problem: Problem,
+    mode: str | Mode = Mode.OTNORM,
+    mapa: int = 1,
+    seed: int = 0,
+    config: MarketConfig | None = None,
+    faults: Faults | None = None,
+    monitor: MarketMonitor | None = None,
+) -> MarketResult:
+    """Run the market on ``problem`` to quiescence; see :class:`MarketSession`.
+
+    Examples
+    --------
+    >>> from marsmarket.scenarios import mars
+    >>> r = run_market(mars(1, rocks=10, rovers=3), "otnorm", mapa=1, seed=1)
+    >>> r.quiescent and r.ledger_balanced and r.cost() > 0
+    True
+    """
+    return MarketSession(problem, mode, mapa, seed, config, faults, monitor).run()
+
