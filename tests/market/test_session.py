@@ -1,0 +1,134 @@
+"""Tests of marsmarket.market.session: modes, quiescence, faults, determinism."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from marsmarket.bus.sim import Faults
+from marsmarket.errors import InputError
+from marsmarket.market import OPTRADER, MarketConfig, MarketMonitor, MarketSession, Mode, run_market
+from marsmarket.problem import Problem, Rover, Task
+from marsmarket.scenarios import mars
+from marsmarket.scheduling.scheduler import SchedulerSpec
+
+
+def _all_once(problem: Problem, res) -> bool:  # type: ignore[no-untyped-def]
+    done = sorted(t for seq in res.plan.routes.values() for t in seq)
+    return done == sorted(t.id for t in problem.tasks if t.id not in res.unassigned)
+
+
+@pytest.mark.parametrize("mapa", [1, 3, 6])
+def test_nrta_holds_ceil_tasks_over_mapa_auctions(mapa: int) -> None:
+    """NRTA on the 50-rock field holds exactly ceil(50 / MAPA) auctions (50, 17, 9)."""
+    for seed in range(3):
+        res = run_market(mars(seed), "nrta", mapa, seed=seed)
+        assert res.auctions == math.ceil(50 / mapa)
+        assert res.trades == 0 and res.quiescent
+
+
+@pytest.mark.parametrize("mode", [m.value for m in Mode])
+@pytest.mark.parametrize("mapa", [1, 3, 6])
+def test_every_mode_allocates_every_task_once(mode: str, mapa: int) -> None:
+    """Each mode reaches quiescence with each task on exactly one route and a balanced ledger."""
+    p = mars(1, rocks=20, rovers=4)
+    res = run_market(p, mode, mapa, seed=1)
+    assert res.quiescent and res.ledger_balanced and _all_once(p, res)
+    assert res.auction_time >= res.auctions * 8.0
+
+
+def test_same_seed_same_plan_bit_for_bit() -> None:
+    """The same seed (and fault seed) gives the same plan and the same numbers."""
+    f = Faults(loss=0.2, duplicate=0.1, reorder=True, seed=5)
+    a = run_market(mars(2), "otnorm", 3, seed=2, faults=f).to_json()
+    b = run_market(mars(2), "otnorm", 3, seed=2, faults=f).to_json()
+    a.pop("wall_time"), b.pop("wall_time")
+    assert a == b
+
+
+@given(st.integers(0, 50), st.sampled_from(["otnorm", "otafter", "otrand", "otfirst", "nrta"]), st.integers(1, 4))
+def test_heavy_faults_still_allocate_every_task_exactly_once(seed: int, mode: str, mapa: int) -> None:
+    """With 30% loss, duplication and reordering every task ends on exactly one route."""
+    p = mars(seed, rocks=15, rovers=4)
+    res = run_market(p, mode, mapa, seed=seed, faults=Faults(loss=0.3, duplicate=0.3, reorder=True, seed=seed))
+    assert res.quiescent and res.ledger_balanced and _all_once(p, res)
+
+
+class _Ownership(MarketMonitor):
+    """Checks after every delivered message that each task has exactly one owner."""
+
+    def __init__(self) -> None:
+        self.checks = 0
+
+    def on_message(self, session, env) -> None:  # type: ignore[no-untyped-def]
+        held: dict[str, list[str]] = {}
+        for name, tasks in session.holdings().items():
+            for t in tasks:
+                held.setdefault(t, []).append(name)
+        for award in session.in_flight():
+            if award.task not in held:
+                held.setdefault(award.task, []).append(f"in flight from {award.seller}")
+        assert all(len(v) == 1 for v in held.values()), held
+        assert set(held) == {t.id for t in session.problem.tasks}
+        self.checks += 1
+
+
+def test_ownership_is_unique_after_every_message_under_faults() -> None:
+    """Every task has exactly one owner (or one in-flight award) after every delivery."""
+    mon = _Ownership()
+    run_market(mars(3, rocks=20, rovers=4), "otnorm", 2, seed=3,
+               faults=Faults(loss=0.3, duplicate=0.3, reorder=True, seed=3), monitor=mon)
+    assert mon.checks > 100
+
+
+def test_trades_never_raise_the_total_cost() -> None:
+    """Re-trading from the NRTA allocation only lowers the plan's cost (OTfirst vs NRTA, same awards)."""
+    for seed in range(3):
+        p = mars(seed)
+        nrta = run_market(p, "nrta", 6, seed=seed)
+        first = run_market(p, "otfirst", 6, seed=seed)
+        assert first.cost() <= nrta.cost() + 1e-6
+
+
+def test_unassignable_tasks_are_reported_and_left_with_the_optrader() -> None:
+    """A task no rover can do stays with the OpTrader and is reported; the rest are done."""
+    p = Problem(
+        (Rover("r1", 0, 0, instruments=frozenset({"cam"})), Rover("r2", 5, 5)),
+        (Task("a", 1, 1, instrument="cam"), Task("b", 2, 2, instrument="laser"), Task("c", 3, 3)),
+    )
+    # r2 carries everything, so make laser impossible for both
+    p = Problem((Rover("r1", 0, 0, instruments=frozenset({"cam"})), Rover("r2", 5, 5, instruments=frozenset())), p.tasks)
+    res = run_market(p, "otnorm", 1)
+    assert res.unassigned == ("b",) and res.quiescent
+    assert res.plan.route("r1") and set(res.plan.route("r1")) == {"a", "c"}
+
+
+def test_zero_tasks_is_quiescent_at_once() -> None:
+    """A problem without tasks is quiescent after no auction."""
+    res = run_market(Problem((Rover("r", 0, 0),), ()), "otnorm", 1)
+    assert res.quiescent and res.auctions == 0 and res.cost() == 0.0
+
+
+def test_insertion_scheduler_runs_the_same_protocol() -> None:
+    """The insertion baseline scheduler also reaches a valid quiescent plan."""
+    p = mars(4, rocks=20, rovers=3)
+    res = run_market(p, "otnorm", 1, config=MarketConfig(scheduler=SchedulerSpec("insertion")))
+    assert res.quiescent and _all_once(p, res) and res.scheduler == "insertion"
+
+
+def test_bad_options_are_input_errors() -> None:
+    """Impossible MAPA, seed, mode or reserved rover ids raise InputError."""
+    p = mars(0, rocks=3, rovers=2)
+    with pytest.raises(InputError, match="mapa"):
+        MarketSession(p, "otnorm", 0)
+    with pytest.raises(InputError, match="mode"):
+        MarketSession(p, "fast", 1)
+    with pytest.raises(InputError, match="seed"):
+        MarketSession(p, "otnorm", 1, seed=-1)
+    with pytest.raises(InputError, match="reserved"):
+        MarketSession(Problem((Rover(OPTRADER, 0, 0),), ()), "otnorm", 1)
+    with pytest.raises(InputError, match="latency"):
+        MarketConfig(latency=5.0)

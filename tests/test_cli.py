@@ -1,0 +1,86 @@
+"""Tests of the marsmarket command (marsmarket.cli)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from marsmarket.cli import main
+
+
+def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_run_json_has_the_contract_keys(capsys: pytest.CaptureFixture[str]) -> None:
+    """`run --json` prints one object with every key the issue names."""
+    code, out, _ = _run(capsys, "run", "--rocks", "12", "--rovers", "3", "--json")
+    d = json.loads(out)
+    keys = {"total_cost", "travel_cost", "auctions", "awards", "quiescent", "auction_time", "makespan", "routes", "mode", "mapa", "seed"}
+    assert code == 0 and keys <= set(d)
+    assert sorted(t for r in d["routes"].values() for t in r) == [f"rock-{i:02d}" for i in range(1, 13)]
+
+
+def test_run_human_summary_and_plot(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """Without --json `run` prints a short summary; --plot writes a PNG; -o writes a plan file."""
+    png, plan = tmp_path / "p.png", tmp_path / "plan.json"
+    code, out, _ = _run(capsys, "run", "--rocks", "8", "--plot", str(png), "-o", str(plan))
+    assert code == 0 and "quiescent" in out and "total cost" in out
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    assert "routes" in json.loads(plan.read_text())
+
+
+def test_scenario_then_run(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """`scenario mars -o F` writes a file that `run F` plans on."""
+    f = tmp_path / "m.toml"
+    assert _run(capsys, "scenario", "mars", "--seed", "3", "--rocks", "9", "-o", str(f))[0] == 0
+    code, out, _ = _run(capsys, "run", str(f), "--mode", "otafter", "--mapa", "3", "--json")
+    assert code == 0 and json.loads(out)["scenario"] == "mars-3"
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["run", "missing.toml"], "missing.toml: file not found"),
+        (["run", "--mode", "fast"], "--mode"),
+        (["run", "--mapa", "0"], "--mapa"),
+        (["run", "--loss", "1.5"], "loss"),
+        (["run", "--epsilon", "-1"], "epsilon"),
+        (["run", "--epsilon", "nan"], "epsilon"),
+        (["table1", "--trials", "0"], "--trials"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(capsys: pytest.CaptureFixture[str], argv: list[str], needle: str) -> None:
+    """Bad input exits with status 2 and a single stderr line naming the problem."""
+    code, out, err = _run(capsys, *argv)
+    assert code == 2 and needle in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_bad_scenario_file_names_file_and_field(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """A malformed scenario file exits 2 naming the file and field; --json adds an error object."""
+    f = tmp_path / "bad.toml"
+    f.write_text("[[rovers]]\nid = 'r'\nx = 0\ny = 0\nspeed = 0\n")
+    code, out, err = _run(capsys, "run", str(f), "--json")
+    assert code == 2 and f"{f}: rovers[0].speed" in err
+    assert json.loads(out)["status"] == 2
+
+
+def test_table1_json_rows(capsys: pytest.CaptureFixture[str]) -> None:
+    """`table1 --json` gives 16 rows with the contract keys."""
+    code, out, _ = _run(capsys, "table1", "--trials", "1", "--rocks", "6", "--rovers", "2", "--workers", "1", "--json")
+    rows = json.loads(out)["rows"]
+    keys = {"mode", "mapa", "mean_cost", "sd_cost", "mean_auctions", "sd_auctions", "paper_cost", "paper_auctions"}
+    assert code == 0 and len(rows) == 16 and all(keys <= set(r) for r in rows)
+
+
+def test_console_script_runs() -> None:
+    """The installed entry point runs as a process and exits 2 on bad input without a traceback."""
+    proc = subprocess.run([sys.executable, "-m", "marsmarket.cli", "run", "--mapa", "x"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr

@@ -1,0 +1,151 @@
+"""Tests of marsmarket.io: scenario and plan files."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from marsmarket.errors import InputError
+from marsmarket.io import load_plan, load_scenario, save_plan, save_scenario
+from marsmarket.plan import Plan
+from marsmarket.problem import Problem, Rover, Task
+from marsmarket.scenarios import mars
+
+DESIGN_EXAMPLE = """
+name = "mars-0"
+[field]
+width = 100.0
+height = 100.0
+[[rovers]]
+id = "r1"
+x = 50.0
+y = 50.0
+speed = 1.0
+instruments = ["spectrometer"]
+[[tasks]]
+id = "rock-01"
+x = 12.0
+y = 80.0
+duration = 5.0
+instrument = "spectrometer"
+"""
+
+
+def test_design_example_loads(tmp_path: Path) -> None:
+    """The scenario example of DESIGN.md loads with every field."""
+    f = tmp_path / "s.toml"
+    f.write_text(DESIGN_EXAMPLE)
+    p = load_scenario(f)
+    assert p.name == "mars-0"
+    assert p.rovers[0].instruments == frozenset({"spectrometer"})
+    assert p.tasks[0].instrument == "spectrometer" and p.tasks[0].duration == 5.0
+
+
+@pytest.mark.parametrize("suffix", [".toml", ".json"])
+def test_scenario_round_trip(tmp_path: Path, suffix: str) -> None:
+    """save_scenario then load_scenario gives back an equal Problem."""
+    p = Problem(
+        (Rover("r1", 1.5, 2.25, 0.5, frozenset({"a", "b"})), Rover('q"\\uote', 0, 0)),
+        (Task("t\u00e9", 3, 4, 5.0, "a"), Task("u", -1e-3, 7)),
+        name="x\ny",
+    )
+    f = tmp_path / f"s{suffix}"
+    save_scenario(p, f)
+    assert load_scenario(f) == p
+    m = mars(2)
+    save_scenario(m, f)
+    assert load_scenario(f) == m
+
+
+def test_json_scenarios_are_accepted(tmp_path: Path) -> None:
+    """The same keys in JSON load as a scenario."""
+    f = tmp_path / "s.json"
+    f.write_text(json.dumps({"rovers": [{"id": "r", "x": 0, "y": 0}], "tasks": [{"id": "t", "x": 1, "y": 1}]}))
+    assert load_scenario(f).tasks[0].id == "t"
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("[[rovers]]\nid='r'\nx=0\n", "rovers[0].y: is required"),
+        ("[[rovers]]\nid='r'\nx=0\ny=0\nspeed=-1\n", "rovers[0].speed: must be > 0"),
+        ("[[rovers]]\nid='r'\nx=0\ny=0\nsped=1\n", "rovers[0]: unknown key 'sped'"),
+        ("[[rovers]]\nid='r'\nx='a'\ny=0\n", "rovers[0].x: must be a number"),
+        ("[[rovers]]\nid='r'\nx=nan\ny=0\n", "rovers[0].x: must be finite"),
+        ("rovers = []\n", "rovers: at least one rover"),
+        ("[[tasks]]\nid='t'\nx=0\ny=0\n", "rovers: is required"),
+        ("[[rovers]]\nid='r'\nx=0\ny=0\n[[tasks]]\nid='t'\nx=0\ny=0\nduration=-5\n", "tasks[0].duration: must be >= 0"),
+        ("[[rovers]]\nid='r'\nx=0\ny=0\n[[rovers]]\nid='r'\nx=0\ny=0\n", "rovers[1].id: duplicate id"),
+        ("this is = not toml [", "invalid TOML"),
+    ],
+)
+def test_bad_scenarios_name_file_field_and_problem(tmp_path: Path, text: str, expected: str) -> None:
+    """Every malformed scenario raises one InputError line naming file, field and problem."""
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    with pytest.raises(InputError) as info:
+        load_scenario(f)
+    msg = str(info.value)
+    assert msg.startswith(str(f)) and expected in msg and "\n" not in msg
+
+
+def test_unreadable_and_binary_files(tmp_path: Path) -> None:
+    """Missing, directory and binary files are bad input, not crashes."""
+    with pytest.raises(InputError, match="file not found"):
+        load_scenario(tmp_path / "missing.toml")
+    with pytest.raises(InputError, match="directory"):
+        load_scenario(tmp_path)
+    b = tmp_path / "b.toml"
+    b.write_bytes(b"\x00\xff\xfe garbage")
+    with pytest.raises(InputError):
+        load_scenario(b)
+
+
+def test_plan_round_trip_keeps_extra_keys(tmp_path: Path) -> None:
+    """A plan file round-trips, and its extra keys come back beside it."""
+    f = tmp_path / "plan.json"
+    save_plan(Plan({"r1": ["a", "b"], "r2": []}), f, {"claimed_cost": 12.5})
+    plan, extra = load_plan(f)
+    assert plan.routes == {"r1": ("a", "b"), "r2": ()}
+    assert extra == {"claimed_cost": 12.5}
+
+
+@pytest.mark.parametrize(
+    "text",
+    ['{"routes": {"r1": "abc"}}', '{"routes": [1]}', '{"nothing": 1}', '{"routes": {"r1": [1]}}', "[", "NaN"],
+)
+def test_bad_plans_are_input_errors(tmp_path: Path, text: str) -> None:
+    """Malformed plan files raise InputError naming the file."""
+    f = tmp_path / "p.json"
+    f.write_text(text)
+    with pytest.raises(InputError) as info:
+        load_plan(f)
+    assert str(info.value).startswith(str(f))
+
+
+def test_failed_write_leaves_nothing(tmp_path: Path) -> None:
+    """Writing into a missing directory raises InputError and creates no file."""
+    target = tmp_path / "nope" / "s.toml"
+    with pytest.raises(InputError, match="cannot write"):
+        save_scenario(mars(0, rocks=2, rovers=1), target)
+    assert not target.exists()
+
+
+@given(st.binary(max_size=200))
+def test_fuzzed_bytes_never_crash(data: bytes) -> None:
+    """Arbitrary bytes either load or raise InputError, never anything else."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        for name in ("f.toml", "f.json"):
+            f = Path(d) / name
+            f.write_bytes(data)
+            for loader in (load_scenario, load_plan):
+                try:
+                    loader(f)
+                except InputError as exc:
+                    assert "\n" not in str(exc)

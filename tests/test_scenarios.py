@@ -1,0 +1,32 @@
+"""Tests of marsmarket.scenarios."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from marsmarket.errors import InputError
+from marsmarket.scenarios import mars
+
+
+def test_mars_defaults_match_the_paper() -> None:
+    """The Mars field: 50 rocks, 6 rovers within 5 m of the centre, 5 s per rock, 1 m/s."""
+    p = mars(7)
+    assert (p.n_tasks, p.n_rovers) == (50, 6)
+    assert np.all(np.hypot(p.rover_xy[:, 0] - 50, p.rover_xy[:, 1] - 50) <= 5.0 + 1e-9)
+    assert np.all((p.task_xy >= 0) & (p.task_xy <= 100))
+    assert set(p.durations.tolist()) == {5.0}
+    assert set(p.speeds.tolist()) == {1.0}
+
+
+def test_mars_is_deterministic_per_seed() -> None:
+    """The same seed gives the same field; another seed another field."""
+    assert mars(3) == mars(3)
+    assert mars(3).tasks != mars(4).tasks
+
+
+@pytest.mark.parametrize("kw", [{"rocks": -1}, {"rovers": 0}, {"rocks": 1.5}])
+def test_mars_rejects_bad_sizes(kw) -> None:  # type: ignore[no-untyped-def]
+    """Impossible sizes raise InputError."""
+    with pytest.raises(InputError):
+        mars(0, **kw)
