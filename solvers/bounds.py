@@ -1,0 +1,125 @@
+"""Lower bounds on the min-sum optimum: the cut LP and a spanning-forest bound.
+
+* ``"lp"``: the linear relaxation of the arc model of :mod:`solvers._arcs`
+  (degree rows, per-rover conservation when rovers differ) tightened by a
+  few rounds of subtour cuts found by minimum cut.  Every plan is an
+  integer point of the model and satisfies every cut, so the LP minimum is
+  at most the cost of any plan, in particular of the optimum.
+* ``"forest"``: merge all rover starts into one root.  The routes of any
+  plan, taken together, connect every task to the root, so their edges form
+  a spanning tree of tasks + root; its travel time is at least the weight
+  of a minimum spanning tree in which an edge costs its length over the
+  fastest speed and a root-task edge the distance from the nearest start.
+  Durations are the same in every plan and add as a constant.  O(n^2).
+"""
+
+from __future__ import annotations
+
+import time
+
+import highspy
+import numpy as np
+
+from marsmarket.problem import Problem
+from solvers._arcs import build_arcs, cut_row, degree_rows, needs_per_rover
+from solvers._separation import fractional_cuts
+from solvers.results import BoundResult
+
+__all__ = ["forest_bound", "lower_bound", "lp_bound"]
+
+
+def forest_bound(problem: Problem) -> float:
+    """Minimum spanning forest rooted at the rovers, plus all durations.
+
+    Examples
+    --------
+    >>> from marsmarket.problem import Rover, Task
+    >>> p = Problem((Rover("r", 0, 0),), (Task("a", 3, 4, duration=1.0), Task("b", 3, 0)))
+    >>> forest_bound(p)
+    8.0
+    """
+    n = problem.n_tasks
+    if n == 0:
+        return 0.0
+    vmax = float(problem.speeds.max())
+    # Prim's algorithm from the root (all starts merged)
+    best = problem.start_dist.min(axis=0) / vmax
+    done = np.zeros(n, dtype=bool)
+    total = 0.0
+    for _ in range(n):
+        j = int(np.argmin(np.where(done, np.inf, best)))
+        total += float(best[j])
+        done[j] = True
+        best = np.minimum(best, problem.dist[j] / vmax)
+    return total + float(problem.durations.sum())
+
+
+def lp_bound(problem: Problem, rounds: int = 8) -> float:
+    """LP relaxation of the arc model with up to ``rounds`` rounds of subtour cuts.
+
+    Examples
+    --------
+    >>> from marsmarket.problem import Rover, Task
+    >>> p = Problem((Rover("r", 0, 0),), (Task("a", 3, 4, duration=1.0), Task("b", 3, 0)))
+    >>> round(lp_bound(p), 6)
+    8.0
+    """
+    if problem.n_tasks == 0:
+        return 0.0
+    arcs = build_arcs(problem, per_rover=needs_per_rover(problem))
+    nv = arcs.n_arcs
+    a, lo, hi = degree_rows(arcs)
+    h = highspy.Highs()
+    h.silent()
+    h.addCols(
+        nv, arcs.cost, np.zeros(nv), np.ones(nv), 0, np.zeros(nv + 1, np.int32), np.zeros(0, np.int32), np.zeros(0)
+    )
+    a = a.tocsr()
+    h.addRows(a.shape[0], lo, hi, a.nnz, a.indptr.astype(np.int32), a.indices.astype(np.int32), a.data)
+    value = -np.inf
+    for _ in range(rounds + 1):
+        h.run()
+        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+            break
+        value = float(h.getInfo().objective_function_value)
+        x = np.asarray(h.getSolution().col_value)
+        cuts = fractional_cuts(arcs, x)
+        if not cuts:
+            break
+        for s in cuts:
+            cols, vals, rlo, rhi = cut_row(arcs, s)
+            h.addRow(rlo, rhi, cols.size, cols.astype(np.int32), vals)
+    return value
+
+
+def lower_bound(problem: Problem, method: str = "lp") -> BoundResult:
+    """A valid lower bound on the min-sum optimum.
+
+    Parameters
+    ----------
+    problem
+        The problem.
+    method
+        ``"lp"`` (cut LP, 0-1.3 % below the optimum on the Mars field) or
+        ``"forest"`` (spanning forest, instant, weaker).
+
+    Returns
+    -------
+    BoundResult
+        ``value``, ``method`` and ``runtime``.
+
+    Examples
+    --------
+    >>> from marsmarket.scenarios import mars
+    >>> p = mars(0, rocks=8, rovers=2)
+    >>> lower_bound(p, "forest").value <= lower_bound(p, "lp").value + 1e-9
+    True
+    """
+    t0 = time.perf_counter()
+    if method == "lp":
+        value = lp_bound(problem)
+    elif method == "forest":
+        value = forest_bound(problem)
+    else:
+        raise ValueError(f"method: must be 'lp' or 'forest', got {method!r}")
+    return BoundResult(value, method, time.perf_counter() - t0)

@@ -1,0 +1,108 @@
+"""``solve_exact``: proven optima of the multi-rover open-path TSP, with bound and gap.
+
+The back ends (:mod:`solvers.highs_mip`, :mod:`solvers.cpsat`,
+:mod:`solvers.cvxpy_flow`) return raw routes and a bound; this module checks
+the preconditions, warm-starts them with the SSI auction's plan, builds the
+:class:`~marsmarket.plan.Plan` and recomputes the objective from the Problem
+(never trusting the solver's number).  A run stopped by the time limit is
+reported ``"feasible"`` with its bound and gap, never ``"optimal"``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+
+from marsmarket.plan import Plan
+from marsmarket.problem import Problem
+from solvers._common import OBJECTIVES, RawSolution, routes_value
+from solvers.cpsat import solve_cpsat
+from solvers.cvxpy_flow import solve_cvxpy
+from solvers.highs_mip import solve_highs
+from solvers.results import ExactResult, relative_gap
+from solvers.ssi import ssi_routes
+
+__all__ = ["AUTO_BACKEND", "BACKENDS", "solve_exact"]
+
+log = logging.getLogger("marsmarket")
+
+_Backend = Callable[[Problem, str, float | None, int, list[list[int]] | None], RawSolution]
+
+#: Back ends by name.
+BACKENDS: dict[str, _Backend] = {"highs": solve_highs, "cpsat": solve_cpsat, "cvxpy": solve_cvxpy}
+
+#: What ``backend="auto"`` runs for each objective (chosen by benchmarks/bench_solvers.py).
+AUTO_BACKEND: dict[str, str] = {"minsum": "highs", "minmax": "cpsat"}
+
+
+def solve_exact(
+    problem: Problem,
+    objective: str = "minsum",
+    time_limit: float | None = None,
+    backend: str = "auto",
+    seed: int = 0,
+) -> ExactResult:
+    """Solve to proven optimality (or until ``time_limit``).
+
+    Parameters
+    ----------
+    problem
+        The problem.
+    objective
+        ``"minsum"`` (sum of route costs) or ``"minmax"`` (largest route cost).
+    time_limit
+        Wall seconds, or ``None`` for no limit.
+    backend
+        ``"auto"``, ``"highs"``, ``"cpsat"`` or ``"cvxpy"``.
+    seed
+        Solver seed; the same inputs and seed give the same plan.
+
+    Returns
+    -------
+    ExactResult
+        ``status="optimal"`` only when the back end proved it.
+
+    Examples
+    --------
+    >>> from marsmarket.problem import Rover, Task
+    >>> p = Problem((Rover("r1", 0, 0), Rover("r2", 10, 0)), (Task("a", 1, 0), Task("b", 9, 0)))
+    >>> res = solve_exact(p)
+    >>> res.status, res.objective, res.plan.routes["r1"]
+    ('optimal', 2.0, ('a',))
+    """
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective: must be one of {OBJECTIVES}, got {objective!r}")
+    if backend != "auto" and backend not in BACKENDS:
+        raise ValueError(f"backend: must be 'auto' or one of {sorted(BACKENDS)}, got {backend!r}")
+    if time_limit is not None and not (time_limit > 0):
+        raise ValueError(f"time_limit: must be > 0 or None, got {time_limit!r}")
+    name = AUTO_BACKEND[objective] if backend == "auto" else backend
+    t0 = time.perf_counter()
+
+    if problem.unassignable:
+        msg = f"no rover can do tasks: {', '.join(problem.unassignable)}"
+        return ExactResult("infeasible", None, None, math.inf, None, time.perf_counter() - t0, "none", objective, msg)
+    if problem.n_tasks == 0:
+        plan = Plan.from_indices(problem, [[] for _ in problem.rovers])
+        return ExactResult("optimal", plan, 0.0, 0.0, 0.0, time.perf_counter() - t0, "none", objective)
+
+    incumbent = ssi_routes(problem, objective)
+    remaining = None if time_limit is None else max(1e-3, time_limit - (time.perf_counter() - t0))
+    raw = BACKENDS[name](problem, objective, remaining, seed, incumbent)
+    routes = raw.routes
+    if routes is None or routes_value(problem, incumbent, objective) < routes_value(problem, routes, objective) - 1e-9:
+        if raw.proven and routes is not None:  # pragma: no cover - a proof beaten by a heuristic is a bug
+            log.warning("%s: proven plan is worse than the SSI plan", name)
+        proven = False
+        routes = incumbent
+    else:
+        proven = raw.proven
+    plan = Plan.from_indices(problem, routes)
+    value = plan.makespan(problem) if objective == "minmax" else plan.cost(problem)
+    bound = min(raw.bound, value) if proven else raw.bound
+    status = "optimal" if proven else "feasible"
+    runtime = time.perf_counter() - t0
+    log.info("solve_exact %s/%s: %s %.6g (bound %.6g) in %.3f s", name, objective, status, value, bound, runtime)
+    return ExactResult(status, plan, value, bound, relative_gap(value, bound), runtime, raw.backend, objective)
