@@ -14,7 +14,7 @@ and to the two calls of the turn protocol (open, clear).
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -67,6 +67,9 @@ class MarketSession:
         Message faults of the bus (seeded on their own).
     monitor
         Observer of the run (invariant checks, traces).
+    initial
+        Tasks the rovers already hold at the start (rover id -> task ids);
+        the OpTrader holds the rest.  Used to re-plan after a failure.
 
     Examples
     --------
@@ -85,6 +88,7 @@ class MarketSession:
         config: MarketConfig | None = None,
         faults: Faults | None = None,
         monitor: MarketMonitor | None = None,
+        initial: Mapping[str, Sequence[str]] | None = None,
     ) -> None:
         if isinstance(mapa, bool) or not isinstance(mapa, (int, np.integer)) or not 1 <= mapa <= 10_000:
             raise InputError(f"must be an integer in [1, 10000], got {mapa!r}", field="mapa")
@@ -134,9 +138,33 @@ class MarketSession:
         for r in self.robots:
             r.peers = [n for n in names if n != r.name]
         self.traders: dict[str, Trader] = {OPTRADER: self.op, **{r.name: r for r in self.robots}}
+        if initial:
+            self._place(initial)
         self.records: list[AuctionRecord] = []
         self.turns_since_change = 0
         self.rounds = 0
+        self.turns = 0
+        self.auctions = 0
+        self.quiescent = False
+        self.started_at = self.sim.now
+        self._turn_iter = self._turns()
+
+    def _place(self, initial: Mapping[str, Sequence[str]]) -> None:
+        """Start from given holdings (e.g. the schedules left after a failure)."""
+        index = self.problem.task_index
+        seen: set[str] = set()
+        for rover, tasks in initial.items():
+            trader = self.traders.get(rover)
+            if not isinstance(trader, RoboTrader):
+                raise InputError(f"unknown rover id {rover!r}", field="initial")
+            for t in tasks:
+                if t not in index or t in seen:
+                    raise InputError(f"unknown or repeated task id {t!r}", field=f"initial.{rover}")
+                if not self.problem.capable[self.problem.rover_index[rover], index[t]]:
+                    raise InputError(f"rover {rover!r} cannot do task {t!r}", field=f"initial.{rover}")
+                seen.add(t)
+                trader.scheduler.add(index[t])
+        self.op.release(seen)
 
     # ------------------------------------------------------------ helpers
     def note_ownership_change(self) -> None:
@@ -203,28 +231,71 @@ class MarketSession:
         return True
 
     def _settle(self) -> None:
-        """Run the clock until every award in flight is acknowledged."""
-        while self.in_flight() and self.sim.step():
+        """Run the clock until every award between live traders is acknowledged.
+
+        Awards to or from a trader that is down stay in flight (they resume
+        when it is revived); a cap of 1000 ack timeouts bounds the wait.
+        """
+        horizon = self.sim.now + 1000.0 * self.config.ack_timeout
+
+        def waiting() -> bool:
+            return any(
+                self.traders[a.seller].alive and self.traders[a.buyer].alive for a in self.in_flight()
+            )
+
+        while waiting() and self.sim.next_time() <= horizon and self.sim.step():
             pass
 
     # ---------------------------------------------------------------- run
+    def step(self) -> bool:
+        """Take one turn of the round robin; return False once quiescent.
+
+        A turn whose trader is down or has nothing to sell holds no auction
+        and takes no time.  Quiescence is checked before the turn.
+        """
+        if self.quiescent:
+            return False
+        if self._quiescent():
+            self._settle()
+            if self._quiescent():
+                self.quiescent = True
+                return False
+        trader = next(self._turn_iter)
+        if trader.alive and self._auction(trader, self.auctions + 1):
+            self.auctions += 1
+        self.turns_since_change += 1
+        self.turns += 1
+        return True
+
+    def kill(self, name: str) -> None:
+        """Take a trader down: it receives nothing, sends nothing, skips its turns.
+
+        Its state (holdings, outbox) survives, as after a crash with stable
+        storage; :meth:`revive` brings it back.
+        """
+        trader = self.traders[name]
+        trader.alive = False
+        self.bus.set_down(name, True)
+
+    def revive(self, name: str) -> None:
+        """Bring a killed trader back; it resumes resending its outbox."""
+        trader = self.traders[name]
+        if trader.alive:
+            return
+        trader.alive = True
+        self.bus.set_down(name, False)
+        trader.resume()
+
     def run(self) -> MarketResult:
         """Run auctions until quiescence (or the round cap) and report."""
         wall = time.perf_counter()
-        auctions = 0
-        quiescent = False
         max_turns = self.config.max_rounds * (len(self.robots) + 1)
-        turns = self._turns()
-        for _ in range(max_turns):
-            if self._quiescent():
-                self._settle()
-                if self._quiescent():
-                    quiescent = True
-                    break
-            trader = next(turns)
-            if self._auction(trader, auctions + 1):
-                auctions += 1
-            self.turns_since_change += 1
+        while self.turns < max_turns and self.step():
+            pass
+        return self.result(time.perf_counter() - wall)
+
+    def result(self, wall_time: float = 0.0) -> MarketResult:
+        """The current state as a :class:`MarketResult` (settles awards in flight)."""
         self._settle()
         op_awards = sum(len(r.awards) for r in self.records if r.auctioneer == OPTRADER)
         awards = sum(len(r.awards) for r in self.records)
@@ -236,17 +307,17 @@ class MarketSession:
             seed=self.seed,
             epsilon=self.config.epsilon,
             scheduler=self.config.scheduler.kind,
-            auctions=auctions,
+            auctions=self.auctions,
             awards=awards,
             op_awards=op_awards,
             trades=awards - op_awards,
             rounds=self.rounds,
-            quiescent=quiescent,
-            auction_time=float(self.sim.now),
+            quiescent=self.quiescent,
+            auction_time=float(self.sim.now - self.started_at),
             unassigned=self.op.unassignable,
             messages=self.bus.stats(),
             ledger_balanced=self.ledger.balanced(),
-            wall_time=time.perf_counter() - wall,
+            wall_time=wall_time,
             faults={
                 "loss": self.faults.loss,
                 "duplicate": self.faults.duplicate,

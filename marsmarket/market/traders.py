@@ -75,6 +75,7 @@ class Trader:
         self.outbox: dict[str, Award] = {}
         self.seen_awards: set[str] = set()
         self.auction: AuctionRecord | None = None
+        self.alive = True
         self._award_seq = 0
         bus.register(name, self.receive)
 
@@ -132,10 +133,15 @@ class Trader:
 
     def _resend(self, award_id: str) -> None:
         award = self.outbox.get(award_id)
-        if award is None:
-            return
+        if award is None or not self.alive:
+            return  # acknowledged, or this trader is down (resume() restarts it)
         self.bus.send(self.name, award.buyer, award)
         self.sim.call_later(self.ack_timeout, lambda: self._resend(award_id))
+
+    def resume(self) -> None:
+        """After a restart: resend every unacknowledged award."""
+        for award_id in list(self.outbox):
+            self._resend(award_id)
 
 
 class RoboTrader(Trader):
@@ -244,6 +250,10 @@ class OpTrader(Trader):
 
     def holdings(self) -> tuple[str, ...]:
         return tuple(self._held)
+
+    def release(self, tasks: set[str]) -> None:
+        """Forget tasks the rovers already hold at the start of a session."""
+        self._held = [t for t in self._held if t not in tasks]
 
     def offerable(self) -> tuple[str, ...]:
         """Held tasks that some rover can do."""
