@@ -139,11 +139,15 @@ def solve_cpsat(
             speed = float(problem.speeds[k])
             js = [int(j) for j in np.flatnonzero(problem.capable[k])]
             node = {j: 1 + q for q, j in enumerate(js)}
-            arcs_k: list[tuple[int, int, cp_model.IntVar]] = [(0, 0, model.new_bool_var(f"idle{k}"))]
+            # the depot's self-loop (rover idle) must skip every task, or the
+            # tasks could close a circuit of their own without the rover
+            idle = model.new_bool_var(f"idle{k}")
+            arcs_k: list[tuple[int, int, cp_model.IntVar]] = [(0, 0, idle)]
             terms = []
             for j in js:
                 skip = model.new_bool_var(f"skip{k}_{j}")
                 visit[(k, j)] = ~skip
+                model.add_implication(idle, skip)
                 arcs_k.append((node[j], node[j], skip))
                 for t, h, c in [(n + k, j, start[k, j] / speed + dur[j]), (j, sink, 0.0)] + [
                     (i, j, dist[i, j] / speed + dur[j]) for i in js if i != j

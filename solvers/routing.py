@@ -5,7 +5,7 @@ Every vehicle starts at its rover's node and ends at the shared end node,
 whose incoming arcs cost 0, so routes are open paths.  Arc costs are
 integer-scaled travel times of that vehicle (per-vehicle evaluators for
 per-rover speeds) plus the duration of the task entered.  Capability is a
-vehicle restriction per task.  Min-max adds a dimension of the same cost
+vehicle restriction per task (the task's vehicle variable).  Min-max adds a dimension of the same cost
 with a global span cost, so the longest route dominates the objective.
 """
 
@@ -87,7 +87,10 @@ def solve_routing(
     for t in range(n):
         allowed = [k for k in range(m) if problem.capable[k, t]]
         if len(allowed) < m:
-            routing.SetAllowedVehiclesForIndex(allowed, manager.NodeToIndex(t))
+            # SetAllowedVehiclesForIndex's binding rejects Python lists in
+            # OR-Tools 9.15 (absl::Span); restricting the vehicle variable is
+            # the same restriction
+            routing.VehicleVar(manager.NodeToIndex(t)).SetValues(allowed)
     if objective == "minmax":
         horizon = int(sum(int(c.max()) for c in mats) * max(1, n))
         routing.AddDimensionWithVehicleTransits(callbacks, 0, horizon, True, "cost")
