@@ -17,7 +17,7 @@ from typing import Any, NoReturn
 from marsmarket.errors import InputError
 from marsmarket.problem import Problem
 
-__all__ = ["main", "build_parser"]
+__all__ = ["build_parser", "main"]
 
 Handler = Callable[[argparse.Namespace], int]
 
@@ -99,7 +99,9 @@ def _add_market_options(p: argparse.ArgumentParser, mode: bool = True) -> None:
     from marsmarket.market.modes import Mode
 
     if mode:
-        p.add_argument("--mode", default="otnorm", choices=[m.value for m in Mode], help="auction mode (default otnorm)")
+        p.add_argument(
+            "--mode", default="otnorm", choices=[m.value for m in Mode], help="auction mode (default otnorm)"
+        )
         p.add_argument("--mapa", type=_pos_int, default=1, help="most awards per OpTrader auction (default 1)")
     p.add_argument("--epsilon", type=_number, default=0.01, help="bid markup epsilon in s (default 0.01)")
     p.add_argument("--auction-seconds", type=_number, default=8.0, help="simulated time per auction (default 8)")
@@ -123,7 +125,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.plot:
         from marsmarket.plotting import save_plan_figure
 
-        save_plan_figure(problem, [(f"market {result.mode} MAPA {result.mapa}: {result.cost():.1f} s", result.plan)], args.plot)
+        save_plan_figure(
+            problem, [(f"market {result.mode} MAPA {result.mapa}: {result.cost():.1f} s", result.plan)], args.plot
+        )
     _emit(args, result.to_json(), result.summary())
     return 0
 
@@ -150,8 +154,13 @@ def cmd_table1(args: argparse.Namespace) -> int:
     progress, close = _progress_bar("table1", disable=args.no_progress)
     try:
         rows = run_table1(
-            trials=args.trials, seed=args.seed, workers=args.workers, rocks=args.rocks, rovers=args.rovers,
-            config=_market_config(args), progress=progress,
+            trials=args.trials,
+            seed=args.seed,
+            workers=args.workers,
+            rocks=args.rocks,
+            rovers=args.rovers,
+            config=_market_config(args),
+            progress=progress,
         )
     finally:
         close()

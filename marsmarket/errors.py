@@ -7,7 +7,7 @@ one line, which is what the command prints before exiting with status 2.
 
 from __future__ import annotations
 
-__all__ = ["MarsmarketError", "InputError", "InfeasibleError", "PlanError"]
+__all__ = ["InfeasibleError", "InputError", "MarsmarketError", "PlanError"]
 
 
 class MarsmarketError(Exception):

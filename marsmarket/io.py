@@ -22,15 +22,15 @@ from marsmarket.plan import Plan
 from marsmarket.problem import Problem, Rover, Task
 
 __all__ = [
+    "MAX_FILE_BYTES",
+    "load_plan",
     "load_scenario",
-    "save_scenario",
+    "plan_from_dict",
     "problem_from_dict",
     "problem_to_dict",
-    "load_plan",
     "save_plan",
-    "plan_from_dict",
+    "save_scenario",
     "write_text_atomic",
-    "MAX_FILE_BYTES",
 ]
 
 #: Largest scenario or plan file read (bytes); larger is refused as bad input.
@@ -171,7 +171,7 @@ def problem_from_dict(data: Any, file: str | None = None) -> Problem:
                 if not isinstance(inst, list) or not all(isinstance(s, str) for s in inst):
                     raise InputError("must be a list of strings", field=f"{where}.instruments")
                 instruments = frozenset(inst)
-            rid = _string(r, "id", where, required=True)
+            rid = str(_string(r, "id", where, required=True))
             x, y = _number(r, "x", where), _number(r, "y", where)
             speed = _number(r, "speed", where, 1.0)
             rovers.append(_build(where, lambda: Rover(rid, x, y, speed, instruments)))  # noqa: B023
@@ -183,7 +183,7 @@ def problem_from_dict(data: Any, file: str | None = None) -> Problem:
             where = f"tasks[{i}]"
             t = _table(obj, where)
             _check_keys(t, _TASK_KEYS, where)
-            tid = _string(t, "id", where, required=True)
+            tid = str(_string(t, "id", where, required=True))
             x, y = _number(t, "x", where), _number(t, "y", where)
             duration = _number(t, "duration", where, 0.0)
             instrument = _string(t, "instrument", where, required=False)
@@ -290,10 +290,7 @@ def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
 def save_scenario(problem: Problem, path: str | os.PathLike[str]) -> None:
     """Write ``problem`` as a scenario file: JSON for ``.json``, else TOML."""
     data = problem_to_dict(problem)
-    if str(path).lower().endswith(".json"):
-        text = json.dumps(data, indent=2) + "\n"
-    else:
-        text = _scenario_toml(data)
+    text = json.dumps(data, indent=2) + "\n" if str(path).lower().endswith(".json") else _scenario_toml(data)
     write_text_atomic(path, text)
 
 

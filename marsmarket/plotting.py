@@ -56,9 +56,7 @@ def plot_plan(problem: Problem, plan: Plan, ax: object = None, title: str | None
     return ax
 
 
-def save_plan_figure(
-    problem: Problem, plans: Sequence[tuple[str, Plan]], path: str | os.PathLike[str]
-) -> None:
+def save_plan_figure(problem: Problem, plans: Sequence[tuple[str, Plan]], path: str | os.PathLike[str]) -> None:
     """Save one panel per ``(title, plan)`` side by side to ``path`` (PNG).
 
     Raises

@@ -18,7 +18,7 @@ import numpy as np
 
 from marsmarket.errors import InputError
 
-__all__ = ["Rover", "Task", "Problem", "MAX_MAGNITUDE"]
+__all__ = ["MAX_MAGNITUDE", "Problem", "Rover", "Task"]
 
 #: Largest accepted coordinate, speed, duration or field size.  Beyond it
 #: distances lose all precision (and squares overflow), so it is bad input.
@@ -33,9 +33,7 @@ def _check_id(value: object, field_name: str) -> str:
     return value
 
 
-def _check_number(
-    value: object, field_name: str, *, low: float | None = None, strict: bool = False
-) -> float:
+def _check_number(value: object, field_name: str, *, low: float | None = None, strict: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise InputError(f"must be a number, got {type(value).__name__}", field=field_name)
     x = float(value)
@@ -129,7 +127,7 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def _unique_ids(items: Sequence[Rover] | Sequence[Task], what: str) -> Mapping[str, int]:
+def _unique_ids(items: Sequence[Rover | Task], what: str) -> Mapping[str, int]:
     index: dict[str, int] = {}
     for i, item in enumerate(items):
         if item.id in index:
@@ -216,9 +214,7 @@ class Problem:
         rxy = np.array([[r.x, r.y] for r in rovers], dtype=float).reshape(len(rovers), 2)
         dist = np.sqrt(((txy[:, None, :] - txy[None, :, :]) ** 2).sum(axis=2))
         start = np.sqrt(((rxy[:, None, :] - txy[None, :, :]) ** 2).sum(axis=2))
-        capable = np.array([[r.can_do(t) for t in tasks] for r in rovers], dtype=bool).reshape(
-            len(rovers), len(tasks)
-        )
+        capable = np.array([[r.can_do(t) for t in tasks] for r in rovers], dtype=bool).reshape(len(rovers), len(tasks))
         set_(self, "task_xy", _readonly(txy))
         set_(self, "rover_xy", _readonly(rxy))
         set_(self, "dist", _readonly(dist))

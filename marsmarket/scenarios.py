@@ -7,7 +7,7 @@ import numpy as np
 from marsmarket.errors import InputError
 from marsmarket.problem import Problem, Rover, Task
 
-__all__ = ["mars", "MARS_FIELD", "MARS_DURATION"]
+__all__ = ["MARS_DURATION", "MARS_FIELD", "mars"]
 
 #: The paper's field: 100 m x 100 m.
 MARS_FIELD = 100.0

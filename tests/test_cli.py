@@ -22,7 +22,19 @@ def test_run_json_has_the_contract_keys(capsys: pytest.CaptureFixture[str]) -> N
     """`run --json` prints one object with every key the issue names."""
     code, out, _ = _run(capsys, "run", "--rocks", "12", "--rovers", "3", "--json")
     d = json.loads(out)
-    keys = {"total_cost", "travel_cost", "auctions", "awards", "quiescent", "auction_time", "makespan", "routes", "mode", "mapa", "seed"}
+    keys = {
+        "total_cost",
+        "travel_cost",
+        "auctions",
+        "awards",
+        "quiescent",
+        "auction_time",
+        "makespan",
+        "routes",
+        "mode",
+        "mapa",
+        "seed",
+    }
     assert code == 0 and keys <= set(d)
     assert sorted(t for r in d["routes"].values() for t in r) == [f"rock-{i:02d}" for i in range(1, 13)]
 
@@ -59,7 +71,7 @@ def test_scenario_then_run(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
 )
 def test_bad_input_exits_2_with_one_line(capsys: pytest.CaptureFixture[str], argv: list[str], needle: str) -> None:
     """Bad input exits with status 2 and a single stderr line naming the problem."""
-    code, out, err = _run(capsys, *argv)
+    code, _out, err = _run(capsys, *argv)
     assert code == 2 and needle in err and err.count("\n") == 1 and "Traceback" not in err
 
 
@@ -82,5 +94,7 @@ def test_table1_json_rows(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_console_script_runs() -> None:
     """The installed entry point runs as a process and exits 2 on bad input without a traceback."""
-    proc = subprocess.run([sys.executable, "-m", "marsmarket.cli", "run", "--mapa", "x"], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "marsmarket.cli", "run", "--mapa", "x"], capture_output=True, text=True
+    )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr

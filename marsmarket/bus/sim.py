@@ -22,7 +22,7 @@ import numpy as np
 
 from marsmarket.errors import InputError
 
-__all__ = ["Simulation", "Faults", "Envelope", "Bus", "BusObserver", "SimBus"]
+__all__ = ["Bus", "BusObserver", "Envelope", "Faults", "SimBus", "Simulation"]
 
 
 class Simulation:

@@ -24,7 +24,7 @@ from marsmarket.market.modes import MODES, MarketConfig, Mode
 from marsmarket.market.session import run_market
 from marsmarket.scenarios import mars
 
-__all__ = ["Table1Row", "PAPER_TABLE1", "PAPER_BASELINE_COST", "MAPAS", "run_table1", "format_table1"]
+__all__ = ["MAPAS", "PAPER_BASELINE_COST", "PAPER_TABLE1", "Table1Row", "format_table1", "run_table1"]
 
 #: MAPA values of the paper's table.
 MAPAS = (1, 3, 6)

@@ -14,7 +14,7 @@ import numpy as np
 from marsmarket.market.messages import Bid
 from marsmarket.problem import Problem
 
-__all__ = ["clear_optrader", "clear_robotrader", "clear_random"]
+__all__ = ["clear_optrader", "clear_random", "clear_robotrader"]
 
 Choice = tuple[str, str, float]  # (buyer, task, price)
 
@@ -56,7 +56,9 @@ def clear_optrader(
     return out
 
 
-def clear_robotrader(bids: Mapping[str, Bid], reserves: Mapping[str, float], task_index: Mapping[str, int]) -> Choice | None:
+def clear_robotrader(
+    bids: Mapping[str, Bid], reserves: Mapping[str, float], task_index: Mapping[str, int]
+) -> Choice | None:
     """The single most profitable sale: a bid strictly below the task's reserve.
 
     Examples

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["Entry", "Account", "Ledger"]
+__all__ = ["Account", "Entry", "Ledger"]
 
 
 @dataclass(frozen=True, slots=True)

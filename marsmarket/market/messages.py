@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["CallForBids", "Bid", "Award", "AwardAck", "Message"]
+__all__ = ["Award", "AwardAck", "Bid", "CallForBids", "Message"]
 
 
 @dataclass(frozen=True, slots=True)

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 
 from marsmarket.errors import InputError
 from marsmarket.scheduling.scheduler import SchedulerSpec
 
-__all__ = ["Mode", "MarketConfig", "MODES"]
+__all__ = ["MODES", "MarketConfig", "Mode"]
 
 
-class Mode(str, Enum):
+class Mode(StrEnum):
     """Who auctions when (Goldberg et al. 2003, Sec. 5).
 
     * ``NRTA``: RoboTraders never auction; the OpTrader auctions by bids.

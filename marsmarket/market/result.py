@@ -95,7 +95,8 @@ class MarketResult:
         used = sum(1 for seq in self.plan.routes.values() if seq)
         lines = [
             f"{self.problem.describe()}",
-            f"market {self.mode} MAPA {self.mapa} seed {self.seed} (scheduler {self.scheduler}, epsilon {self.epsilon:g})",
+            f"market {self.mode} MAPA {self.mapa} seed {self.seed} "
+            f"(scheduler {self.scheduler}, epsilon {self.epsilon:g})",
             f"  {'quiescent' if self.quiescent else 'NOT quiescent (round cap)'} after {self.auctions} auctions "
             f"({self.op_awards} OpTrader awards, {self.trades} trades), auction time {self.auction_time:.1f} s",
             f"  total cost {c.total:.2f} s (travel {c.travel:.2f} s), makespan {c.makespan:.2f} s, "

@@ -239,9 +239,7 @@ class MarketSession:
         horizon = self.sim.now + 1000.0 * self.config.ack_timeout
 
         def waiting() -> bool:
-            return any(
-                self.traders[a.seller].alive and self.traders[a.buyer].alive for a in self.in_flight()
-            )
+            return any(self.traders[a.seller].alive and self.traders[a.buyer].alive for a in self.in_flight())
 
         while waiting() and self.sim.next_time() <= horizon and self.sim.step():
             pass
@@ -349,4 +347,3 @@ def run_market(
     True
     """
     return MarketSession(problem, mode, mapa, seed, config, faults, monitor).run()
-

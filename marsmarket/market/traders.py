@@ -33,7 +33,7 @@ from marsmarket.market.messages import Award, AwardAck, Bid, CallForBids
 from marsmarket.problem import Problem
 from marsmarket.scheduling.scheduler import Scheduler
 
-__all__ = ["AuctionRecord", "Trader", "RoboTrader", "OpTrader", "OPTRADER"]
+__all__ = ["OPTRADER", "AuctionRecord", "OpTrader", "RoboTrader", "Trader"]
 
 log = logging.getLogger("marsmarket")
 

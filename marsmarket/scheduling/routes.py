@@ -20,13 +20,13 @@ from marsmarket.problem import Problem
 
 __all__ = [
     "Geometry",
-    "path_length",
-    "insertion_deltas",
     "cheapest_insertion",
+    "insertion_deltas",
+    "local_search",
+    "or_opt",
+    "path_length",
     "removal_delta",
     "two_opt",
-    "or_opt",
-    "local_search",
 ]
 
 

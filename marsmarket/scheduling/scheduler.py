@@ -30,7 +30,7 @@ from marsmarket.errors import InputError
 from marsmarket.scheduling.routes import Geometry, cheapest_insertion, insertion_deltas, path_length, removal_delta
 from marsmarket.scheduling.whistling import WhistlingParams, whistling
 
-__all__ = ["Scheduler", "InsertionScheduler", "WhistlingScheduler", "SchedulerSpec", "make_scheduler"]
+__all__ = ["InsertionScheduler", "Scheduler", "SchedulerSpec", "WhistlingScheduler", "make_scheduler"]
 
 
 class Scheduler(Protocol):

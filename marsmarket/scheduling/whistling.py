@@ -26,7 +26,7 @@ import numpy as np
 from marsmarket.errors import InputError
 from marsmarket.scheduling.routes import local_search, path_length
 
-__all__ = ["WhistlingParams", "dominance_tournament", "vbss_route", "greedy_route", "whistling"]
+__all__ = ["WhistlingParams", "dominance_tournament", "greedy_route", "vbss_route", "whistling"]
 
 _DELTA = 1e-6  # metres: keeps h finite for tasks on top of each other
 

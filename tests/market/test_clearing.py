@@ -13,7 +13,14 @@ from marsmarket.scenarios import mars
 prices = st.floats(0.0, 100.0, allow_nan=False)
 
 
-@given(st.dictionaries(st.sampled_from(["r1", "r2", "r3", "r4"]), st.dictionaries(st.sampled_from("abcdef"), prices, min_size=1), min_size=1), st.integers(1, 6))
+@given(
+    st.dictionaries(
+        st.sampled_from(["r1", "r2", "r3", "r4"]),
+        st.dictionaries(st.sampled_from("abcdef"), prices, min_size=1),
+        min_size=1,
+    ),
+    st.integers(1, 6),
+)
 def test_optrader_clearing_respects_mapa_and_one_per_bidder(raw, mapa) -> None:  # type: ignore[no-untyped-def]
     """At most MAPA awards, distinct bidders and tasks, each at the bidder's own price."""
     bids = {b: Bid(1, b, tuple(p.items())) for b, p in raw.items()}
@@ -27,7 +34,12 @@ def test_optrader_clearing_respects_mapa_and_one_per_bidder(raw, mapa) -> None: 
         assert out[0][2] == min(p for d in raw.values() for p in d.values())
 
 
-@given(st.dictionaries(st.sampled_from(["r1", "r2"]), st.dictionaries(st.sampled_from("abc"), prices, min_size=1), min_size=1), st.dictionaries(st.sampled_from("abc"), prices))
+@given(
+    st.dictionaries(
+        st.sampled_from(["r1", "r2"]), st.dictionaries(st.sampled_from("abc"), prices, min_size=1), min_size=1
+    ),
+    st.dictionaries(st.sampled_from("abc"), prices),
+)
 def test_robotrader_sells_only_below_reserve_and_the_best(raw, reserves) -> None:  # type: ignore[no-untyped-def]
     """A RoboTrader sells one task, strictly below its reserve, at the largest profit."""
     bids = {b: Bid(1, b, tuple(p.items())) for b, p in raw.items()}
@@ -36,7 +48,7 @@ def test_robotrader_sells_only_below_reserve_and_the_best(raw, reserves) -> None
     if choice is None:
         assert not profits
     else:
-        b, t, p = choice
+        _b, t, p = choice
         assert p < reserves[t] and reserves[t] - p == max(profits)
 
 

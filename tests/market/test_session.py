@@ -79,8 +79,14 @@ class _Ownership(MarketMonitor):
 def test_ownership_is_unique_after_every_message_under_faults() -> None:
     """Every task has exactly one owner (or one in-flight award) after every delivery."""
     mon = _Ownership()
-    run_market(mars(3, rocks=20, rovers=4), "otnorm", 2, seed=3,
-               faults=Faults(loss=0.3, duplicate=0.3, reorder=True, seed=3), monitor=mon)
+    run_market(
+        mars(3, rocks=20, rovers=4),
+        "otnorm",
+        2,
+        seed=3,
+        faults=Faults(loss=0.3, duplicate=0.3, reorder=True, seed=3),
+        monitor=mon,
+    )
     assert mon.checks > 100
 
 
@@ -100,7 +106,9 @@ def test_unassignable_tasks_are_reported_and_left_with_the_optrader() -> None:
         (Task("a", 1, 1, instrument="cam"), Task("b", 2, 2, instrument="laser"), Task("c", 3, 3)),
     )
     # r2 carries everything, so make laser impossible for both
-    p = Problem((Rover("r1", 0, 0, instruments=frozenset({"cam"})), Rover("r2", 5, 5, instruments=frozenset())), p.tasks)
+    p = Problem(
+        (Rover("r1", 0, 0, instruments=frozenset({"cam"})), Rover("r2", 5, 5, instruments=frozenset())), p.tasks
+    )
     res = run_market(p, "otnorm", 1)
     assert res.unassigned == ("b",) and res.quiescent
     assert res.plan.route("r1") and set(res.plan.route("r1")) == {"a", "c"}

@@ -33,7 +33,7 @@ def test_insertion_deltas_match_brute_force(seed: int, k: int) -> None:
     delta, pos = insertion_deltas(g, 0, route, cand)
     base = path_length(g.start[0], g.d, route)
     for i, t in enumerate(cand.tolist()):
-        options = [path_length(g.start[0], g.d, route[:j] + [t] + route[j:]) - base for j in range(k + 1)]
+        options = [path_length(g.start[0], g.d, [*route[:j], t, *route[j:]]) - base for j in range(k + 1)]
         assert np.isclose(delta[i], min(options))
         assert np.isclose(options[int(pos[i])], min(options))
         scalar, spos = cheapest_insertion(g, 0, route, t)
