@@ -70,6 +70,7 @@ def solve_cpsat(
     *,
     scale: float = DEFAULT_SCALE,
     workers: int = 1,
+    minsum_floor: float = 0.0,
 ) -> RawSolution:
     """Solve with CP-SAT circuit constraints.
 
@@ -89,6 +90,9 @@ def solve_cpsat(
         Cost scale before rounding to integers.
     workers
         1 (linearization level 2, deterministic) or 2 (max_lp + reduced_costs).
+    minsum_floor
+        For min-max: a lower bound on the min-sum optimum (seconds), added as
+        redundant rows ``sum_k cost_k >= floor`` and ``m * makespan >= floor``.
 
     Returns
     -------
@@ -166,6 +170,12 @@ def solve_cpsat(
             makespan = model.new_int_var(0, ub, "makespan")
             for rc in route_cost:
                 model.add(rc <= makespan)
+            # redundant rows that tighten the LP: the routes' total is at least
+            # the min-sum optimum (or any bound on it), and so is m * makespan
+            floor = int(np.floor(scale * minsum_floor - n * 0.5))
+            if floor > 0:
+                model.add(sum(route_cost) >= floor)
+                model.add(m * makespan >= floor)
             model.minimize(makespan)
         else:
             model.minimize(sum(route_cost))

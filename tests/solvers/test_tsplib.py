@@ -44,5 +44,5 @@ def test_rejects_bad_coordinates(tmp_path: Path) -> None:
     f.write_text("NAME: b\nDIMENSION: 2\nEDGE_WEIGHT_TYPE: EUC_2D\nNODE_COORD_SECTION\n1 0 zero\n2 1 1\nEOF\n")
     with pytest.raises(InputError, match="NODE_COORD_SECTION"):
         load_tsplib(f)
-    with pytest.raises(InputError, match="missing.tsp"):
+    with pytest.raises(InputError, match=r"missing\.tsp"):
         load_tsplib(tmp_path / "missing.tsp")
