@@ -56,7 +56,7 @@ def _number(text: str) -> float:
     return v
 
 
-def _emit(args: argparse.Namespace, obj: dict[str, Any], text: str) -> None:
+def emit(args: argparse.Namespace, obj: dict[str, Any], text: str) -> None:
     if getattr(args, "json", False):
         sys.stdout.write(json.dumps(obj, allow_nan=False, default=_json_default) + "\n")
     else:
@@ -86,7 +86,7 @@ def _add_field_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rovers", type=_pos_int, default=6, help="rovers of the built-in Mars field (default 6)")
 
 
-def _market_config(args: argparse.Namespace) -> Any:
+def market_config(args: argparse.Namespace) -> Any:
     from marsmarket.market.modes import MarketConfig
     from marsmarket.scheduling.scheduler import SchedulerSpec
     from marsmarket.scheduling.whistling import WhistlingParams
@@ -117,7 +117,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     problem = load_problem(args)
     faults = Faults(loss=args.loss, duplicate=args.duplicate, delay=args.delay, reorder=args.reorder, seed=args.seed)
-    result = run_market(problem, args.mode, args.mapa, seed=args.seed, config=_market_config(args), faults=faults)
+    result = run_market(problem, args.mode, args.mapa, seed=args.seed, config=market_config(args), faults=faults)
     if args.out:
         from marsmarket.io import save_plan
 
@@ -128,7 +128,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         save_plan_figure(
             problem, [(f"market {result.mode} MAPA {result.mapa}: {result.cost():.1f} s", result.plan)], args.plot
         )
-    _emit(args, result.to_json(), result.summary())
+    emit(args, result.to_json(), result.summary())
     return 0
 
 
@@ -139,7 +139,7 @@ def cmd_scenario(args: argparse.Namespace) -> int:
 
     problem = mars(args.seed, rocks=args.rocks, rovers=args.rovers, cluster_radius=args.cluster_radius)
     save_scenario(problem, args.output)
-    _emit(
+    emit(
         args,
         {"written": args.output, "name": problem.name, "tasks": problem.n_tasks, "rovers": problem.n_rovers},
         f"wrote {args.output}: {problem.describe()}",
@@ -159,12 +159,13 @@ def cmd_table1(args: argparse.Namespace) -> int:
             workers=args.workers,
             rocks=args.rocks,
             rovers=args.rovers,
-            config=_market_config(args),
+            config=market_config(args),
             progress=progress,
+            optimal=args.optimal,
         )
     finally:
         close()
-    _emit(args, {"rows": [r.to_json() for r in rows]}, format_table1(rows))
+    emit(args, {"rows": [r.to_json() for r in rows]}, format_table1(rows))
     return 0
 
 
@@ -217,8 +218,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=_pos_int, default=2, help="parallel processes (default 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--optimal", action="store_true", help="add the mean proven optimum and mean gap per row")
     p.set_defaults(handler=cmd_table1)
 
+    from marsmarket import cli_solve
+
+    cli_solve.register(sub, _add_field_options, _add_market_options, _number, _pos_int)
     return parser
 
 

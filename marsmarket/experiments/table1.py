@@ -91,12 +91,17 @@ def run_table1(
     rovers: int = 6,
     config: MarketConfig | None = None,
     progress: Callable[[int, int], None] | None = None,
+    optimal: bool = False,
 ) -> list[Table1Row]:
     """Run every (mode, MAPA) combination and the baseline over ``trials`` fields.
 
     Trial ``i`` uses the Mars field and market seed ``seed + i``, so every
     row sees the same fields.  Jobs run in parallel on ``workers`` processes
-    (joblib/loky); results do not depend on ``workers``.
+    (joblib/loky); results do not depend on ``workers``.  With ``optimal``,
+    each field is also solved exactly (``solvers.solve_exact``) and each row
+    gets ``mean_optimum`` and ``mean_gap`` (mean of cost / optimum - 1 over
+    its trials; a field not proven optimal within 300 s raises an error
+    rather than reporting a gap to an unproven value).
 
     Examples
     --------
@@ -129,6 +134,7 @@ def run_table1(
             results.append(r)
             if progress:
                 progress(n + 1, len(jobs))
+    optima = _optima(range(seed, seed + trials), rocks, rovers) if optimal else None
     paper_setting = rocks == 50 and rovers == 6  # the paper's numbers are for this field only
     rows = []
     for c, (mode, k) in enumerate(combos):
@@ -142,6 +148,12 @@ def run_table1(
         else:
             paper_cost, paper_auctions = PAPER_TABLE1[(mode, k)]
             note = ""
+        extra = None
+        if optima is not None:
+            extra = {
+                "mean_optimum": statistics.fmean(optima),
+                "mean_gap": statistics.fmean(c / o - 1.0 for c, o in zip(costs, optima, strict=True)),
+            }
         rows.append(
             Table1Row(
                 mode=mode,
@@ -155,9 +167,22 @@ def run_table1(
                 paper_cost=paper_cost,
                 paper_auctions=paper_auctions,
                 paper_note=note,
+                extra=extra,
             )
         )
     return rows
+
+
+def _optima(seeds: range, rocks: int, rovers: int) -> list[float]:
+    from solvers import solve_exact  # experiments may use the solvers; the core never does
+
+    out = []
+    for s in seeds:
+        res = solve_exact(mars(s, rocks=rocks, rovers=rovers), objective="minsum", time_limit=300.0)
+        if res.status != "optimal" or res.objective is None:
+            raise RuntimeError(f"field mars({s}) not proven optimal ({res.status}); no gap reported")
+        out.append(float(res.objective))
+    return out
 
 
 def _cell(x: float | None, fmt: str = "{:.0f}") -> str:
@@ -179,7 +204,8 @@ def format_table1(rows: Sequence[Table1Row]) -> str:
         )
         for k in extra_keys:
             v = (r.extra or {}).get(k)
-            line += f"{_cell(v, '{:.2f}'):>14}"
+            cell = _cell(None if v is None else 100 * v, "{:.2f}%") if k.endswith("gap") else _cell(v, "{:.1f}")
+            line += f"{cell:>14}"
         lines.append(line)
     trials = rows[0].trials if rows else 0
     lines.append(f"{trials} trial(s) per row; cost = total time (travel + 5 s per rock), s.")

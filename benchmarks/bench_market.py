@@ -1,0 +1,141 @@
+"""Benchmark of the market: auction counts, the paper's trends, quality, speed, faults.
+
+A script that measures and prints (never a test).  Usage::
+
+    python benchmarks/bench_market.py                 # everything, exact optimum as reference
+    python benchmarks/bench_market.py --quality-seeds 10 --reference routing
+    python benchmarks/bench_market.py --skip-quality
+
+Quality reference: the exact solver's proven optimum (``solvers.solve_exact``)
+when it proves the instance, else OR-Tools routing (guided local search,
+``--routing-seconds``), and the script says which one it used per seed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import time
+
+from marsmarket.bus.sim import Faults
+from marsmarket.experiments.table1 import format_table1, run_table1
+from marsmarket.market import MODES, run_market
+from marsmarket.scenarios import mars
+
+
+def _auction_counts(seeds: int) -> None:
+    print("== NRTA auction counts on the 50-rock field (paper: 50, 17, 9)")
+    for mapa in (1, 3, 6):
+        counts = sorted({run_market(mars(s), "nrta", mapa, seed=s).auctions for s in range(seeds)})
+        print(f"  MAPA {mapa}: {counts} (ceil(50/{mapa}) = {math.ceil(50 / mapa)})")
+
+
+def _trends(trials: int, workers: int) -> None:
+    print(f"== Table 1 ({trials} trials, {workers} workers)")
+    t0 = time.perf_counter()
+    rows = run_table1(trials=trials, workers=workers)
+    wall = time.perf_counter() - t0
+    print(format_table1(rows))
+    print(f"  full table1 wall time: {wall:.1f} s")
+    cost = {(r.mode, r.mapa): r.mean_cost for r in rows}
+    checks = {
+        "NRTA cost rises with MAPA": cost["nrta", 1] < cost["nrta", 3] < cost["nrta", 6],
+        "OTfirst cost rises with MAPA": cost["otfirst", 1] < cost["otfirst", 3] < cost["otfirst", 6],
+        "MAPA 6: OTnorm and OTafter beat NRTA and OTfirst": max(cost["otnorm", 6], cost["otafter", 6])
+        < min(cost["nrta", 6], cost["otfirst", 6]),
+        "OTrand worse than OTnorm, its bid-based twin (every MAPA)": all(
+            cost["otrand", k] > cost["otnorm", k] for k in (1, 3, 6)
+        ),
+        "OTrand worse than every bid-based mode with trading (every MAPA)": all(
+            cost["otrand", k] > max(cost["otnorm", k], cost["otafter", k], cost["otfirst", k]) for k in (1, 3, 6)
+        ),
+        "NRTA+OTrand >= 1.4 x OTnorm (MAPA 1)": cost["nrta-otrand", 1] >= 1.4 * cost["otnorm", 1],
+    }
+    for name, ok in checks.items():
+        print(f"  {'holds' if ok else 'FAILS'}: {name}")
+    print(f"  baseline / OTnorm MAPA 1 = {cost['nrta-otrand', 1] / cost['otnorm', 1]:.2f}")
+
+
+def _reference(seed: int, how: str, routing_seconds: float) -> tuple[float, str]:
+    problem = mars(seed)
+    if how in ("auto", "exact"):
+        try:
+            from solvers import solve_exact
+
+            res = solve_exact(problem, objective="minsum", time_limit=120.0)
+            if res.status == "optimal" and res.objective is not None:
+                return float(res.objective), f"exact ({res.backend}, {res.runtime:.1f} s)"
+        except ImportError:
+            if how == "exact":
+                raise
+    from solvers import solve_routing
+
+    r = solve_routing(problem, time_limit=routing_seconds)
+    return float(r.objective), f"routing GLS {routing_seconds:g} s"  # type: ignore[attr-defined]
+
+
+def _quality(seeds: int, how: str, routing_seconds: float) -> None:
+    print(f"== Quality at MAPA 1 over {seeds} seeds (gap to the reference, total cost)")
+    gaps: dict[str, list[float]] = {m.value: [] for m in MODES}
+    for s in range(seeds):
+        ref, label = _reference(s, how, routing_seconds)
+        line = []
+        for m in MODES:
+            c = run_market(mars(s), m.value, 1, seed=s).cost()
+            gaps[m.value].append(c / ref - 1.0)
+            line.append(f"{m.value} {100 * (c / ref - 1):.2f}%")
+        print(f"  seed {s}: reference {ref:.2f} [{label}]; " + ", ".join(line))
+    for m, g in gaps.items():
+        print(f"  {m:<8} mean gap {100 * statistics.fmean(g):.2f}%  max {100 * max(g):.2f}%")
+    best = min(gaps, key=lambda m: statistics.fmean(gaps[m]))
+    print(f"  best bid-based mode: {best}, mean gap {100 * statistics.fmean(gaps[best]):.2f}% (target 2%, aim 1%)")
+
+
+def _speed(reps: int) -> None:
+    print(f"== Speed: OTnorm MAPA 1 on the 50-rock field, {reps} runs (target < 0.5 s)")
+    times = []
+    for s in range(reps):
+        t0 = time.perf_counter()
+        run_market(mars(s), "otnorm", 1, seed=s)
+        times.append(time.perf_counter() - t0)
+    print(f"  wall time median {statistics.median(times) * 1000:.0f} ms, max {max(times) * 1000:.0f} ms")
+
+
+def _determinism_and_faults(seeds: int) -> None:
+    print("== Determinism and faults")
+    a = run_market(mars(0), "otnorm", 3, seed=0, faults=Faults(loss=0.3, duplicate=0.3, reorder=True, seed=0))
+    b = run_market(mars(0), "otnorm", 3, seed=0, faults=Faults(loss=0.3, duplicate=0.3, reorder=True, seed=0))
+    ja, jb = a.to_json(), b.to_json()
+    ja.pop("wall_time"), jb.pop("wall_time")
+    print(f"  same seed, same result bit for bit: {json.dumps(ja, sort_keys=True) == json.dumps(jb, sort_keys=True)}")
+    ok = 0
+    for s in range(seeds):
+        p = mars(s)
+        r = run_market(p, "otnorm", 1, seed=s, faults=Faults(loss=0.3, duplicate=0.3, seed=s))
+        done = sorted(t for seq in r.plan.routes.values() for t in seq)
+        ok += int(r.quiescent and done == sorted(t.id for t in p.tasks))
+    print(f"  30% loss + 30% duplication: every task allocated exactly once at quiescence in {ok}/{seeds} runs")
+
+
+def main() -> None:
+    """Parse options and run the selected measurements."""
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--trials", type=int, default=5, help="Table 1 trials (default 5)")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--quality-seeds", type=int, default=10)
+    ap.add_argument("--reference", choices=["auto", "exact", "routing"], default="auto")
+    ap.add_argument("--routing-seconds", type=float, default=30.0)
+    ap.add_argument("--skip-quality", action="store_true")
+    args = ap.parse_args()
+    _auction_counts(5)
+    _speed(10)
+    _determinism_and_faults(10)
+    _trends(args.trials, args.workers)
+    if not args.skip_quality:
+        _quality(args.quality_seeds, args.reference, args.routing_seconds)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,129 @@
+"""Put every market mode beside SSI, OR-Tools routing and the proven optimum.
+
+One run, one problem: the market in each of the paper's modes (and the
+baseline), the sequential single-item auction of Lagoudakis et al. (RSS
+2005), OR-Tools routing with guided local search, and the exact solver.
+Each row has its min-sum cost, its gap to the optimum (or, when the exact
+solver did not prove optimality in its time limit, to the best lower bound,
+flagged ``gap_to="bound"``) and its wall time.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from marsmarket.market.modes import MODES, MarketConfig, Mode
+from marsmarket.market.session import run_market
+from marsmarket.plan import Plan
+from marsmarket.problem import Problem
+
+__all__ = ["CompareRow", "Comparison", "compare"]
+
+
+@dataclass(frozen=True)
+class CompareRow:
+    """One method's result on the problem."""
+
+    method: str
+    cost: float | None
+    gap: float | None
+    time: float
+    status: str
+    plan: Plan | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """The row's JSON object (no plan)."""
+        return {"method": self.method, "cost": self.cost, "gap": self.gap, "time": self.time, "status": self.status}
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """All rows, the reference value and what it is."""
+
+    problem: Problem
+    rows: tuple[CompareRow, ...]
+    reference: float | None
+    reference_kind: str  # "optimum", "bound" or "none"
+    exact_status: str
+
+    def to_json(self) -> dict[str, Any]:
+        """``{"rows": [...], "reference": ..., "gap_to": ...}``."""
+        return {
+            "scenario": self.problem.name,
+            "rows": [r.to_json() for r in self.rows],
+            "reference": self.reference,
+            "gap_to": self.reference_kind,
+            "exact_status": self.exact_status,
+        }
+
+    def table(self) -> str:
+        """Rows as a text table."""
+        head = f"{'method':<22}{'cost (s)':>12}{'gap':>10}{'time (s)':>11}  status"
+        lines = [self.problem.describe(), head, "-" * len(head)]
+        for r in self.rows:
+            cost = "-" if r.cost is None else f"{r.cost:.2f}"
+            gap = "-" if r.gap is None else f"{100 * r.gap:.2f}%"
+            lines.append(f"{r.method:<22}{cost:>12}{gap:>10}{r.time:>11.3f}  {r.status}")
+        ref = "-" if self.reference is None else f"{self.reference:.2f}"
+        lines.append(
+            f"gap = cost / {self.reference_kind} - 1; {self.reference_kind} = {ref} (exact: {self.exact_status})"
+        )
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.table()
+
+
+def _gap(cost: float | None, ref: float | None) -> float | None:
+    if cost is None or ref is None or not math.isfinite(ref) or ref <= 0:
+        return None
+    return cost / ref - 1.0
+
+
+def compare(
+    problem: Problem,
+    mapa: int = 1,
+    seed: int = 0,
+    config: MarketConfig | None = None,
+    modes: Sequence[Mode] = (*MODES, Mode.BASELINE),
+    routing_seconds: float = 5.0,
+    exact_seconds: float | None = 120.0,
+) -> Comparison:
+    """Run the market modes, SSI, OR-Tools routing and the exact solver on one problem.
+
+    Examples
+    --------
+    >>> from marsmarket.scenarios import mars
+    >>> c = compare(mars(0, rocks=6, rovers=2), routing_seconds=0.2)
+    >>> [r.method for r in c.rows][-3:], c.reference_kind
+    (['ssi', 'routing', 'exact'], 'optimum')
+    """
+    import solvers  # experiments may use the solvers; the core never does
+
+    timed: list[tuple[str, float | None, float, str, Plan | None]] = []
+    for mode in modes:
+        res = run_market(problem, mode, mapa, seed=seed, config=config)
+        timed.append(
+            (f"market-{mode.value}", res.cost(), res.wall_time, "quiescent" if res.quiescent else "stopped", res.plan)
+        )
+    ssi = solvers.solve_ssi(problem)
+    timed.append(("ssi", ssi.cost, ssi.runtime, "feasible", ssi.plan))
+    routing = solvers.solve_routing(problem, time_limit=routing_seconds)
+    timed.append(("routing", routing.cost, routing.runtime, "feasible", routing.plan))
+    t0 = time.perf_counter()
+    exact = solvers.solve_exact(problem, objective="minsum", time_limit=exact_seconds)
+    exact_time = time.perf_counter() - t0
+    timed.append(("exact", exact.objective, exact_time, exact.status, exact.plan))
+    if exact.status == "optimal" and exact.objective is not None:
+        ref: float | None = exact.objective
+        kind = "optimum"
+    elif math.isfinite(exact.bound) and exact.bound > 0:
+        ref, kind = exact.bound, "bound"
+    else:
+        ref, kind = None, "none"
+    rows = tuple(CompareRow(m, c, _gap(c, ref), t, s, plan) for m, c, t, s, plan in timed)
+    return Comparison(problem, rows, ref, kind, exact.status)

@@ -1,0 +1,19 @@
+"""Tests of marsmarket.experiments.compare."""
+
+from __future__ import annotations
+
+from marsmarket.experiments.compare import compare
+from marsmarket.scenarios import mars
+
+
+def test_compare_puts_every_method_beside_the_optimum() -> None:
+    """compare has a row per market mode, SSI, routing and exact; no gap is negative against a proven optimum."""
+    c = compare(mars(1, rocks=8, rovers=3), routing_seconds=0.5)
+    methods = [r.method for r in c.rows]
+    assert methods[:5] == ["market-nrta", "market-otrand", "market-otfirst", "market-otnorm", "market-otafter"]
+    assert methods[-3:] == ["ssi", "routing", "exact"]
+    assert c.reference_kind == "optimum"
+    assert all(r.gap is not None and r.gap >= -1e-9 for r in c.rows)
+    exact = c.rows[-1]
+    assert exact.gap is not None and abs(exact.gap) < 1e-9
+    assert set(c.to_json()["rows"][0]) == {"method", "cost", "gap", "time", "status"}

@@ -1,0 +1,64 @@
+"""Tests of the solve and compare subcommands (marsmarket.cli_solve)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from marsmarket.cli import main
+
+TSPLIB = Path(__file__).resolve().parents[2] / "shared" / "data" / "tsplib"
+
+
+def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, dict]:  # type: ignore[type-arg]
+    code = main(list(argv))
+    out, _ = capsys.readouterr()
+    return code, json.loads(out)
+
+
+def test_solve_json_contract(capsys: pytest.CaptureFixture[str]) -> None:
+    """`solve --json` reports status, objective, bound, gap, routes, runtime and method; exact is proven."""
+    code, d = _run(capsys, "solve", "--rocks", "10", "--rovers", "3", "--json")
+    assert code == 0 and {"status", "objective", "bound", "gap", "routes", "runtime", "method"} <= set(d)
+    assert d["status"] == "optimal" and d["gap"] == pytest.approx(0.0, abs=1e-6)
+    assert sorted(t for r in d["routes"].values() for t in r) == [f"rock-{i:02d}" for i in range(1, 11)]
+
+
+@pytest.mark.parametrize("method", ["ssi", "routing"])
+def test_solve_peers(capsys: pytest.CaptureFixture[str], method: str) -> None:
+    """Peer methods give a feasible plan without an optimality claim."""
+    code, d = _run(capsys, "solve", "--rocks", "8", "--method", method, "--time-limit", "0.5", "--json")
+    assert code == 0 and d["status"] == "feasible" and d["method"] == method
+
+
+def test_solve_minmax(capsys: pytest.CaptureFixture[str]) -> None:
+    """`solve --objective minmax` proves the makespan optimum."""
+    code, d = _run(capsys, "solve", "--rocks", "7", "--rovers", "2", "--objective", "minmax", "--json")
+    assert code == 0 and d["status"] == "optimal" and d["sense"] == "minmax"
+
+
+@pytest.mark.skipif(not TSPLIB.exists(), reason="shared TSPLIB data not beside the repository")
+def test_solve_tsplib_eil51(capsys: pytest.CaptureFixture[str]) -> None:
+    """`solve eil51.tsp` gives TSPLIB's published optimum, 426."""
+    code, d = _run(capsys, "solve", str(TSPLIB / "eil51.tsp"), "--json")
+    assert code == 0 and d["objective"] == 426 and d["status"] == "optimal" and len(d["tour"]) == 51
+
+
+def test_compare_json_rows(capsys: pytest.CaptureFixture[str]) -> None:
+    """`compare --json` gives rows with method, cost, gap and time, including the exact optimum."""
+    code, d = _run(capsys, "compare", "--rocks", "8", "--rovers", "3", "--routing-seconds", "0.3", "--json")
+    assert code == 0 and d["gap_to"] == "optimum"
+    assert {r["method"] for r in d["rows"]} >= {"market-otnorm", "ssi", "routing", "exact"}
+    assert all({"method", "cost", "gap", "time"} <= set(r) for r in d["rows"])
+
+
+def test_bad_tsplib_file_exits_2(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """A TSPLIB file with another edge weight type exits 2 naming the field."""
+    f = tmp_path / "x.tsp"
+    f.write_text(
+        "NAME: x\nTYPE: TSP\nDIMENSION: 3\nEDGE_WEIGHT_TYPE: GEO\nNODE_COORD_SECTION\n1 0 0\n2 1 1\n3 2 2\nEOF\n"
+    )
+    assert main(["solve", str(f)]) == 2
+    assert "EDGE_WEIGHT_TYPE" in capsys.readouterr().err
