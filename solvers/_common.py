@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import os
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+
+import highspy
 
 from marsmarket.problem import Problem
 
@@ -57,3 +61,38 @@ def routes_value(problem: Problem, routes: Sequence[Sequence[int]], objective: s
     if objective == "minmax":
         return max(costs, default=0.0)
     return float(sum(costs))
+
+
+_banner_shown = False
+
+
+def new_highs() -> highspy.Highs:
+    """A silent ``highspy.Highs``.
+
+    HiGHS writes a copyright banner straight to file descriptor 1 the first
+    time a solver is built in a process, which would break the CLI's
+    one-JSON-object stdout.  The first construction runs with descriptor 1
+    pointed at ``os.devnull``; later ones print nothing anyway.
+    """
+    global _banner_shown
+    if not _banner_shown:
+        _banner_shown = True
+        try:
+            sys.stdout.flush()
+            saved = os.dup(1)
+        except (OSError, ValueError):  # no usable stdout: nothing to protect
+            saved = -1
+        if saved >= 0:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, 1)
+            try:
+                h = highspy.Highs()
+            finally:
+                os.dup2(saved, 1)
+                os.close(saved)
+                os.close(devnull)
+            h.silent()
+            return h
+    h = highspy.Highs()
+    h.silent()
+    return h

@@ -22,6 +22,7 @@ import numpy as np
 
 from marsmarket.problem import Problem
 from solvers._arcs import build_arcs, cut_row, degree_rows, needs_per_rover
+from solvers._common import new_highs
 from solvers._separation import fractional_cuts
 from solvers.results import BoundResult
 
@@ -69,8 +70,7 @@ def lp_bound(problem: Problem, rounds: int = 8) -> float:
     arcs = build_arcs(problem, per_rover=needs_per_rover(problem))
     nv = arcs.n_arcs
     a, lo, hi = degree_rows(arcs)
-    h = highspy.Highs()
-    h.silent()
+    h = new_highs()
     h.addCols(
         nv, arcs.cost, np.zeros(nv), np.ones(nv), 0, np.zeros(nv + 1, np.int32), np.zeros(0, np.int32), np.zeros(0)
     )

@@ -11,6 +11,7 @@ The arcs and degree rows are the same as the HiGHS back end's
 from __future__ import annotations
 
 import logging
+import warnings
 
 import cvxpy as cp
 import numpy as np
@@ -18,7 +19,7 @@ import scipy.sparse as sp
 
 from marsmarket.problem import Problem
 from solvers._arcs import build_arcs, degree_rows, needs_per_rover, routes_from_values, subtours
-from solvers._common import Deadline, RawSolution
+from solvers._common import Deadline, RawSolution, new_highs
 
 __all__ = ["solve_cvxpy"]
 
@@ -94,8 +95,11 @@ def solve_cvxpy(
     rem = deadline.remaining()
     if rem is not None:
         opts["time_limit"] = max(rem, 1e-3)
+    new_highs()  # swallows HiGHS's once-per-process banner before cvxpy builds its solver
     try:
-        prob.solve(solver=cp.HIGHS, **opts)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "solution may be inaccurate" on a time limit
+            prob.solve(solver=cp.HIGHS, **opts)
     except cp.error.SolverError as exc:
         log.debug("cvxpy: solver error %s", exc)
         return RawSolution(None, -np.inf, False, "cvxpy")

@@ -27,7 +27,7 @@ import numpy as np
 
 from marsmarket.problem import Problem
 from solvers._arcs import ArcModel, build_arcs, cut_row, degree_rows, needs_per_rover, routes_from_values, subtours
-from solvers._common import Deadline, RawSolution, routes_value
+from solvers._common import Deadline, RawSolution, new_highs, routes_value
 from solvers._insertion import repair
 from solvers._separation import fractional_cuts
 
@@ -93,8 +93,7 @@ def solve_highs(
     nv = arcs.n_arcs
     a, lo, hi = degree_rows(arcs)
 
-    h = highspy.Highs()
-    h.silent()
+    h = new_highs()
     h.setOptionValue("random_seed", int(seed))
     h.setOptionValue("mip_rel_gap", 1e-9)
     h.setOptionValue("mip_abs_gap", 1e-9)

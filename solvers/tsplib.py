@@ -25,6 +25,7 @@ import networkx as nx
 import numpy as np
 
 from marsmarket.errors import InputError
+from solvers._common import new_highs
 
 __all__ = ["TourResult", "TsplibInstance", "load_tsplib", "solve_tsplib", "tsplib_distances"]
 
@@ -188,8 +189,7 @@ def solve_tsplib(instance: TsplibInstance, time_limit: float | None = None) -> T
     iu, ju = np.triu_indices(n, 1)
     edges = np.stack((iu, ju), axis=1)
     ne = edges.shape[0]
-    h = highspy.Highs()
-    h.silent()
+    h = new_highs()
     h.setOptionValue("mip_rel_gap", 0.0)
     h.setOptionValue("mip_abs_gap", 0.99)  # integer lengths
     h.addCols(
