@@ -1,0 +1,174 @@
+"""Certificates: a plan's recomputed cost beside a proven lower bound and gap.
+
+The bound is the best of what is available: the exact solver of
+:mod:`solvers` (imported lazily; it may be missing), its LP bound, and the
+incoming-arc bound computed here, which needs nothing but the Problem.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from marsmarket.plan import Plan
+from marsmarket.problem import Problem
+from verify.plans import check_plan
+
+__all__ = ["OPTIMAL_RTOL", "Certificate", "certify", "incoming_arc_bound"]
+
+log = logging.getLogger("marsmarket")
+
+#: A plan whose cost is within this relative distance of the bound is proven optimal.
+OPTIMAL_RTOL = 1e-6
+
+
+def incoming_arc_bound(problem: Problem) -> float:
+    """A lower bound on the min-sum optimum that needs no solver.
+
+    In every plan each task has exactly one incoming arc: from the start of
+    the rover that does it, or from the task before it on the same route
+    (then that rover can do both).  The arc costs at least its length over
+    the fastest rover able to drive it, so the sum over tasks of the
+    cheapest such arc, plus every duration, is a lower bound.
+
+    Returns ``inf`` when some task no rover can do (no plan exists).
+
+    Examples
+    --------
+    >>> from marsmarket.problem import Rover, Task
+    >>> p = Problem((Rover("r", 0, 0, speed=2.0),), (Task("a", 4, 0, duration=1.0), Task("b", 6, 0)))
+    >>> incoming_arc_bound(p)  # cheapest arcs into a (from b) and b (from a): 1 s each, + 1 s of work
+    3.0
+    """
+    n = problem.n_tasks
+    if n == 0:
+        return 0.0
+    if problem.unassignable:
+        return math.inf
+    cap = problem.capable.astype(bool)
+    speeds = problem.speeds
+    from_start = np.where(cap, problem.start_dist / speeds[:, None], np.inf).min(axis=0)
+    # fastest rover able to do both ends of each task-to-task arc
+    both = cap[:, :, None] & cap[:, None, :]
+    vmax = np.where(both, speeds[:, None, None], 0.0).max(axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        arc = np.where(vmax > 0, problem.dist / np.where(vmax > 0, vmax, 1.0), np.inf)
+    np.fill_diagonal(arc, np.inf)
+    incoming = np.minimum(from_start, arc.min(axis=0))
+    return float(incoming.sum() + problem.durations.sum())
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """A plan's cost with a proven lower bound on the min-sum optimum.
+
+    Attributes
+    ----------
+    valid
+        Whether :func:`verify.check_plan` found no violation.
+    cost
+        Recomputed min-sum cost of the plan (``None`` if it names unknown ids).
+    bound
+        Best proven lower bound (``None`` when the problem is infeasible).
+    bound_method
+        Where the bound comes from: ``"exact:<backend>"``, ``"lp"``,
+        ``"incoming-arc"`` or ``"infeasible"``.
+    gap
+        ``(cost - bound) / cost`` (0 for a zero cost), or ``None``.
+    proven_optimal
+        Valid, and the cost is within :data:`OPTIMAL_RTOL` of the bound.
+    """
+
+    valid: bool
+    cost: float | None
+    bound: float | None
+    bound_method: str
+    gap: float | None
+    proven_optimal: bool
+
+    def to_json(self) -> dict[str, Any]:
+        """``{"valid", "cost", "bound", "bound_method", "gap", "proven_optimal"}``."""
+        return {
+            "valid": self.valid,
+            "cost": self.cost,
+            "bound": self.bound,
+            "bound_method": self.bound_method,
+            "gap": self.gap,
+            "proven_optimal": self.proven_optimal,
+        }
+
+    def summary(self) -> str:
+        """One line."""
+        if self.bound is None:
+            return f"cost {_fmt(self.cost)}: no bound ({self.bound_method})"
+        gap = "-" if self.gap is None else f"{100 * self.gap:.4f}%"
+        opt = ", proven optimal" if self.proven_optimal else ""
+        return f"cost {_fmt(self.cost)}, bound {self.bound:.6g} ({self.bound_method}), gap {gap}{opt}"
+
+
+def _fmt(x: float | None) -> str:
+    return "-" if x is None else f"{x:.6g}"
+
+
+def _solver_bounds(problem: Problem, time_limit: float | None, exact: bool) -> list[tuple[float, str]]:
+    """Bounds from the solvers package; empty if it is missing or fails."""
+    try:
+        import solvers
+    except ImportError:
+        log.info("certify: solvers not importable; using the incoming-arc bound")
+        return []
+    out: list[tuple[float, str]] = []
+    try:
+        if exact:
+            res = solvers.solve_exact(problem, objective="minsum", time_limit=time_limit)
+            if res.bound is not None and math.isfinite(res.bound):
+                out.append((float(res.bound), f"exact:{getattr(res, 'backend', 'solver')}"))
+            if res.status != "optimal":
+                out.append((float(solvers.lower_bound(problem, method="lp").value), "lp"))
+        else:
+            out.append((float(solvers.lower_bound(problem, method="lp").value), "lp"))
+    except Exception as exc:  # a broken solver must not break a verdict: degrade to our own bound
+        log.warning("certify: solvers failed (%s: %s); using the incoming-arc bound", type(exc).__name__, exc)
+    return [(v, m) for v, m in out if math.isfinite(v)]
+
+
+def certify(problem: Problem, plan: Plan, *, time_limit: float | None = 10.0, exact: bool = True) -> Certificate:
+    """Check ``plan`` and put its cost beside the best proven lower bound.
+
+    Parameters
+    ----------
+    problem, plan
+        What to certify.
+    time_limit
+        Wall seconds for the exact solver (``None``: no limit).
+    exact
+        Try the exact solver first (else only the LP and incoming-arc bounds).
+
+    Examples
+    --------
+    >>> from marsmarket.problem import Rover, Task
+    >>> p = Problem((Rover("r", 0, 0),), (Task("a", 3, 4), Task("b", 6, 8)))
+    >>> c = certify(p, Plan({"r": ["a", "b"]}))
+    >>> c.cost, c.proven_optimal, c.gap
+    (10.0, True, 0.0)
+    """
+    valid = not check_plan(problem, plan)
+    try:
+        cost: float | None = plan.cost(problem)
+    except ValueError:
+        cost = None
+    if problem.unassignable:
+        return Certificate(valid, cost, None, "infeasible", None, False)
+    candidates = [(incoming_arc_bound(problem), "incoming-arc"), *_solver_bounds(problem, time_limit, exact)]
+    bound, method = max(candidates, key=lambda c: c[0])
+    gap: float | None = None
+    proven = False
+    if cost is not None:
+        raw = 0.0 if cost <= 0.0 else (cost - bound) / cost
+        gap = max(0.0, raw) if valid else raw  # an invalid plan may undercut the bound: say so
+        proven = valid and cost <= bound + OPTIMAL_RTOL * max(1.0, abs(bound))
+    return Certificate(valid, cost, float(bound), method, gap, proven)

@@ -1,0 +1,423 @@
+"""Market invariants: a monitor that checks the protocol while it runs.
+
+:class:`MarketInvariants` is a :class:`~marsmarket.market.MarketMonitor`: the
+session calls it after every delivered message, at every auction's opening
+and clearing, and at the end.  It keeps its own record of every rover's route
+so that prices and reserves are recomputed from the Problem, not read back
+from the traders.  The rules, each a true statement of the protocol under any
+fault:
+
+* ownership: every task is held by exactly one trader or is the task of
+  exactly one pending award (:mod:`verify.state`); rovers hold only tasks
+  they can do; the ledger differs by exactly the pending prices;
+* bids: every bid answers a call the bidder received, names only tasks it can
+  do, and prices each at its cheapest-insertion cost at that moment plus
+  epsilon;
+* clearing: the OpTrader awards at most MAPA tasks per auction, one per
+  bidder, each at the winner's bid (or at price 0 in random mode); a
+  RoboTrader sells at most one task, to a bidder at its bid, strictly below
+  the reserve (its splice-removal saving, recomputed here), and the trade
+  lowers the traders' own estimate of total cost (reserve - quoted cost) by
+  more than epsilon;
+* at the end: with nothing pending the ledger balances, a quiescent run has
+  sold every offerable task and its plan is valid.
+
+Rules that only hold without faults (a lost bid can empty an auction, a late
+award changes a route after its owner bid) are checked only on undisturbed
+runs (no faults, no drops, no trader down): every trade lowers the real
+travel time by more than epsilon, quiescence within
+:func:`verify.quiescence.quiescence_bound`, and with NRTA exactly
+``ceil(tasks / MAPA)`` auctions when MAPA is at most the number of rovers and
+every rover can do every task.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import Counter
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from marsmarket.bus.sim import Envelope
+from marsmarket.market.messages import Award, Bid, CallForBids
+from marsmarket.market.result import MarketMonitor, MarketResult
+from marsmarket.market.traders import OPTRADER, AuctionRecord, RoboTrader
+from marsmarket.problem import Problem
+from verify.plans import check_plan
+from verify.quiescence import QuiescenceBound, quiescence_bound
+from verify.state import capability_violations, ledger_violations, ownership_violations, pending_awards
+from verify.violations import InvariantViolation, Violation
+
+if TYPE_CHECKING:
+    from marsmarket.market.session import MarketSession
+
+__all__ = ["MarketInvariants", "insertion_costs"]
+
+log = logging.getLogger("marsmarket")
+
+
+def _tol(x: float) -> float:
+    return 1e-9 * max(1.0, abs(x))
+
+
+def insertion_costs(problem: Problem, rover: int, route: tuple[int, ...], tasks: np.ndarray) -> np.ndarray:
+    """Cheapest-insertion cost (s) of each task into ``route``; ``inf`` if held or incapable.
+
+    Examples
+    --------
+    >>> from marsmarket.problem import Rover, Task
+    >>> p = Problem((Rover("r", 0, 0),), (Task("a", 2, 0), Task("b", 1, 0, duration=1.0)))
+    >>> insertion_costs(p, 0, (0,), np.array([0, 1])).tolist()
+    [inf, 1.0]
+    """
+    tasks = np.asarray(tasks, dtype=np.intp)
+    v = float(problem.speeds[rover])
+    s, d = problem.start_dist[rover], problem.dist
+    if not route:
+        delta = s[tasks]
+    else:
+        r = np.asarray(route, dtype=np.intp)
+        options = [s[tasks] + d[tasks, r[0]] - s[r[0]], d[r[-1], tasks]]
+        if len(r) > 1:
+            mids = d[r[:-1]][:, tasks] + d[tasks][:, r[1:]].T - d[r[:-1], r[1:]][:, None]
+            options.append(mids.min(axis=0))
+        delta = np.minimum.reduce(options)
+    out = delta / v + problem.durations[tasks]
+    out[~problem.capable[rover, tasks]] = np.inf
+    out[np.isin(tasks, route)] = np.inf
+    return out
+
+
+class MarketInvariants(MarketMonitor):
+    """Checks the market protocol after every message and at the end.
+
+    Parameters
+    ----------
+    strict
+        Raise :class:`~verify.violations.InvariantViolation` at the first
+        violation (else collect them in :attr:`violations`).
+    every_message
+        Run the state checks after every delivered message (else only at
+        auction boundaries and at the end).
+
+    Attributes
+    ----------
+    violations
+        What failed, in order.
+    checks
+        How many state checks ran.
+    stats
+        Counters: messages, bids, awards, trades, trades that raised the
+        real travel time under faults, ...
+
+    Examples
+    --------
+    >>> from marsmarket.market import MarketSession
+    >>> from marsmarket.scenarios import mars
+    >>> mon = MarketInvariants(strict=True)
+    >>> res = MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 2, monitor=mon).run()
+    >>> mon.violations, mon.checks > 10, res.quiescent
+    ([], True, True)
+    """
+
+    def __init__(self, strict: bool = False, *, every_message: bool = True) -> None:
+        self.strict = strict
+        self.every_message = every_message
+        self.violations: list[Violation] = []
+        self.checks = 0
+        self.stats: Counter[str] = Counter()
+        self.bound: QuiescenceBound | None = None
+        self.disturbed = False
+        self._started = False
+        self._routes: dict[str, tuple[int, ...]] = {}
+        self._quotes: dict[tuple[int, str], list[dict[str, float]]] = {}
+        self._awards: dict[str, Award] = {}
+        self._trade: dict[str, list[float]] = {}  # award id -> real travel changes (seller, buyer)
+        self._op_start: tuple[str, ...] = ()
+
+    # ------------------------------------------------------------ plumbing
+    def note_disturbance(self) -> None:
+        """Tell the monitor the run is not fault-free (e.g. a trader was killed)."""
+        self.disturbed = True
+
+    def _report(self, kind: str, message: str, task: str | None = None, rover: str | None = None) -> None:
+        v = Violation(kind, message, task=task, rover=rover)
+        self.violations.append(v)
+        log.debug("invariant violated: %s", v)
+        if self.strict:
+            raise InvariantViolation(v)
+
+    def _extend(self, found: list[Violation]) -> None:
+        for v in found:
+            self._report(v.kind, v.message, v.task, v.rover)
+
+    def _begin(self, session: MarketSession) -> None:
+        if session.bus.faults.any() or not all(t.alive for t in session.traders.values()):
+            self.disturbed = True
+        if self._started:
+            return
+        self._started = True
+        p = session.problem
+        self._routes = {r.name: tuple(r.scheduler.route) for r in session.robots}
+        self._op_start = session.op.holdings()
+        travel0 = sum(p.route_travel(p.rover_index[n], list(r)) for n, r in self._routes.items())
+        self.bound = quiescence_bound(p, session.mode, session.config.epsilon, list(self._op_start), travel0)
+
+    def _travel(self, session: MarketSession, name: str, route: tuple[int, ...]) -> float:
+        return session.problem.route_travel(session.problem.rover_index[name], list(route))
+
+    def _state(self, session: MarketSession) -> None:
+        self.checks += 1
+        self._extend(ownership_violations(session))
+        self._extend(ledger_violations(session))
+        self._extend(capability_violations(session))
+
+    def _trade_part(self, session: MarketSession, award: Award, delta: float) -> None:
+        parts = self._trade.setdefault(award.award, [])
+        parts.append(delta)
+        if len(parts) != 2:
+            return
+        total = parts[0] + parts[1]
+        eps = session.config.epsilon
+        if total >= -eps + _tol(eps):
+            self.stats["trades_not_lowering_travel"] += 1
+            if not self.disturbed:
+                self._report(
+                    "trade_gain",
+                    f"trade {award.award} of {award.task!r} changed the real travel time by {total:.9g} s "
+                    f"(must drop by more than epsilon {eps:g})",
+                    task=award.task,
+                    rover=award.buyer,
+                )
+
+    # --------------------------------------------------------------- hooks
+    def on_message(self, session: MarketSession, env: Envelope) -> None:
+        """After every delivered message: record quotes, check bids and awards, check state."""
+        self._begin(session)
+        self.stats["messages"] += 1
+        msg, who = env.message, env.recipient
+        trader = session.traders.get(who)
+        if isinstance(msg, CallForBids) and isinstance(trader, RoboTrader):
+            self._quote(session, trader, msg)
+        elif isinstance(msg, Bid):
+            self._check_bid(session, msg, env.sender)
+        elif isinstance(msg, Award) and isinstance(trader, RoboTrader):
+            self._check_award_delivery(session, trader, msg)
+        if isinstance(trader, RoboTrader):
+            self._routes[who] = tuple(trader.scheduler.route)
+        if self.every_message:
+            self._state(session)
+
+    def on_drop(self, session: MarketSession, env: Envelope, reason: str) -> None:
+        """A lost message, or one to a trader that is down: the run is disturbed."""
+        self.disturbed = True
+        self.stats[f"dropped_{reason}"] += 1
+
+    def _quote(self, session: MarketSession, trader: RoboTrader, call: CallForBids) -> None:
+        if call.auctioneer == trader.name or session.sim.now > call.closes_at:
+            return  # the protocol does not bid then
+        p = session.problem
+        ids = [t for t in call.tasks if t in p.task_index]
+        idx = np.fromiter((p.task_index[t] for t in ids), dtype=np.intp, count=len(ids))
+        route = self._routes.get(trader.name, tuple(trader.scheduler.route))
+        costs = insertion_costs(p, p.rover_index[trader.name], route, idx)
+        quote = {t: float(c) for t, c in zip(ids, costs.tolist(), strict=True) if c < math.inf}
+        self._quotes.setdefault((call.auction, trader.name), []).append(quote)
+
+    def _check_bid(self, session: MarketSession, bid: Bid, sender: str) -> None:
+        self.stats["bids"] += 1
+        p = session.problem
+        if bid.bidder != sender or bid.bidder not in p.rover_index:
+            self._report("bid", f"bid of {bid.bidder!r} sent by {sender!r}", rover=sender)
+            return
+        k = p.rover_index[bid.bidder]
+        for task, _price in bid.prices:
+            j = p.task_index.get(task)
+            if j is None or not p.capable[k, j]:
+                self._report(
+                    "bid_capability", f"rover {bid.bidder!r} bid on task {task!r} it cannot do", task, bid.bidder
+                )
+        quotes = self._quotes.get((bid.auction, bid.bidder))
+        if not quotes:
+            self._report("bid", f"rover {bid.bidder!r} bid in auction {bid.auction} without a call", rover=bid.bidder)
+            return
+        eps = session.config.epsilon
+        prices = dict(bid.prices)
+        if not any(
+            q.keys() == prices.keys() and all(abs(prices[t] - (c + eps)) <= _tol(c) for t, c in q.items())
+            for q in quotes
+        ):
+            q = quotes[0]
+            worst = max(
+                q.keys() | prices.keys(), key=lambda t: abs(prices.get(t, math.inf) - q.get(t, -math.inf) - eps)
+            )
+            self._report(
+                "bid_price",
+                f"rover {bid.bidder!r} bid {prices.get(worst)} on {worst!r} in auction {bid.auction}; "
+                f"cheapest insertion {q.get(worst)} + epsilon {eps:g} expected",
+                worst,
+                bid.bidder,
+            )
+
+    def _check_award_delivery(self, session: MarketSession, buyer: RoboTrader, award: Award) -> None:
+        known = self._awards.get(award.award)
+        if known is None or known != award:
+            self._report("award", f"award {award.award} of {award.task!r} was never made", award.task, buyer.name)
+            return
+        before = self._routes.get(buyer.name, ())
+        after = tuple(buyer.scheduler.route)
+        j = session.problem.task_index[award.task]
+        if j in after and j not in before:  # the buyer took it now
+            self.stats["takes"] += 1
+            if award.seller != OPTRADER:
+                self._trade_part(
+                    session, award, self._travel(session, buyer.name, after) - self._travel(session, buyer.name, before)
+                )
+
+    def on_auction_open(self, session: MarketSession, record: AuctionRecord) -> None:
+        """The auctioneer offers only what it holds (and the OpTrader only what some rover can do)."""
+        self._begin(session)
+        held = set(session.traders[record.auctioneer].holdings())
+        bad = set(session.problem.unassignable)
+        for t in record.offered:
+            if t not in held:
+                self._report("offer", f"{record.auctioneer!r} offers task {t!r} it does not hold", t, record.auctioneer)
+            if record.auctioneer == OPTRADER and t in bad:
+                self._report("offer", f"the OpTrader offers task {t!r} no rover can do", t)
+
+    def on_auction_close(self, session: MarketSession, record: AuctionRecord) -> None:
+        """Clearing rules: MAPA, one per bidder, prices at the bids, below the reserves."""
+        self._begin(session)
+        self.stats["auctions"] += 1
+        p, seller = session.problem, record.auctioneer
+        for bidder in record.bids:
+            if bidder == seller or bidder not in p.rover_index:
+                self._report("bid", f"auction {record.auction} of {seller!r} counts a bid of {bidder!r}", rover=bidder)
+        for a in record.awards:
+            self.stats["awards"] += 1
+            if a.award in self._awards:
+                self._report("award", f"award id {a.award} used twice", a.task, a.buyer)
+            self._awards[a.award] = a
+            if a.seller != seller or a.auction != record.auction or a.task not in record.offered:
+                self._report("award", f"award {a.award} does not match auction {record.auction} of {seller!r}", a.task)
+            k = p.rover_index.get(a.buyer)
+            if k is None or a.buyer == seller:
+                self._report("award", f"award {a.award} to {a.buyer!r}", a.task, a.buyer)
+                continue
+            if not p.capable[k, p.task_index[a.task]]:
+                self._report("award", f"task {a.task!r} awarded to {a.buyer!r} which cannot do it", a.task, a.buyer)
+            if record.random:
+                if a.price != 0.0:
+                    self._report("award", f"random award {a.award} has price {a.price} (must be 0)", a.task, a.buyer)
+            else:
+                bid = record.bids.get(a.buyer)
+                if bid is None or dict(bid.prices).get(a.task) != a.price:
+                    self._report(
+                        "award_price", f"award {a.award} at {a.price} is not {a.buyer!r}'s bid", a.task, a.buyer
+                    )
+        if seller == OPTRADER:
+            self._close_optrader(session, record)
+        else:
+            self._close_robotrader(session, record)
+        if seller in self._routes:
+            self._routes[seller] = tuple(session.traders[seller].scheduler.route)  # type: ignore[attr-defined]
+        b = self.bound
+        if b is not None and not self.disturbed and session.turns + 1 > b.turns:
+            self._report("quiescence", f"turn {session.turns + 1} exceeds the fault-free bound {b.turns:g}")
+        self._state(session)
+
+    def _close_optrader(self, session: MarketSession, rec: AuctionRecord) -> None:
+        self.stats["op_awards"] += len(rec.awards)
+        if len(rec.awards) > session.mapa:
+            self._report("mapa", f"OpTrader auction {rec.auction} made {len(rec.awards)} awards > MAPA {session.mapa}")
+        buyers = [a.buyer for a in rec.awards]
+        for b in {x for x in buyers if buyers.count(x) > 1}:
+            self._report(
+                "one_per_bidder", f"OpTrader auction {rec.auction} awarded {buyers.count(b)} tasks to {b!r}", rover=b
+            )
+        tasks = [a.task for a in rec.awards]
+        if len(set(tasks)) != len(tasks):
+            self._report("award", f"OpTrader auction {rec.auction} awarded a task twice")
+
+    def _close_robotrader(self, session: MarketSession, rec: AuctionRecord) -> None:
+        p, seller = session.problem, rec.auctioneer
+        if len(rec.awards) > 1:
+            self._report(
+                "robot_awards", f"{seller!r} sold {len(rec.awards)} tasks in auction {rec.auction} (at most 1)"
+            )
+        before = self._routes[seller]
+        k = p.rover_index[seller]
+        for a in rec.awards:
+            self.stats["trades"] += 1
+            j = p.task_index[a.task]
+            if j not in before:
+                self._report("award", f"{seller!r} sold task {a.task!r} it did not hold", a.task, seller)
+                continue
+            saving = p.route_cost(k, list(before)) - p.route_cost(k, [i for i in before if i != j])
+            reserve = rec.reserves.get(a.task, -math.inf)
+            if abs(reserve - saving) > _tol(saving):
+                self._report(
+                    "reserve",
+                    f"{seller!r} recorded reserve {reserve} for {a.task!r}, splice saving is {saving}",
+                    a.task,
+                    seller,
+                )
+            if not (a.price < reserve and a.price < saving + _tol(saving)):
+                self._report(
+                    "reserve", f"{seller!r} sold {a.task!r} at {a.price} >= its reserve {saving:.9g}", a.task, seller
+                )
+            eps = session.config.epsilon
+            quoted = [q[a.task] for q in self._quotes.get((rec.auction, a.buyer), []) if a.task in q]
+            match = [c for c in quoted if abs(c + eps - a.price) <= _tol(c)]
+            if not match:
+                self._report(
+                    "epsilon", f"trade {a.award}: price {a.price} is no quote of {a.buyer!r} + epsilon", a.task
+                )
+            elif saving - match[0] <= eps - _tol(eps):
+                self._report(
+                    "epsilon",
+                    f"trade {a.award} of {a.task!r} lowers the estimated cost by {saving - match[0]:.9g} s "
+                    f"<= epsilon {eps:g}",
+                    a.task,
+                    a.buyer,
+                )
+            after = tuple(session.traders[seller].scheduler.route)  # type: ignore[attr-defined]
+            self._trade_part(session, a, self._travel(session, seller, after) - self._travel(session, seller, before))
+
+    def on_end(self, session: MarketSession, result: MarketResult) -> None:
+        """Final state: ledger, quiescence, plan; and the fault-free bounds."""
+        self._begin(session)
+        self._state(session)
+        p = session.problem
+        in_flight = session.in_flight()
+        pending = pending_awards(session)
+        if not in_flight and not (session.ledger.balanced() and result.ledger_balanced):
+            self._report("ledger", "nothing is in flight but the ledger does not balance")
+        offerable = session.op.offerable()
+        if result.quiescent and offerable:
+            self._report("quiescence", f"quiescent while the OpTrader still holds {len(offerable)} offerable tasks")
+        if result.quiescent and not pending:
+            for v in check_plan(p, result.plan):
+                if v.kind != "unassignable":
+                    self._report("plan", f"final plan: {v.message}", v.task, v.rover)
+        if self.disturbed or self.bound is None:
+            return
+        b = self.bound
+        if result.quiescent and in_flight:
+            self._report("ack", f"fault-free run quiescent with {len(in_flight)} unacknowledged awards")
+        if session.turns > b.turns or result.awards > b.awards:
+            self._report(
+                "quiescence",
+                f"{session.turns} turns and {result.awards} awards exceed the fault-free bound "
+                f"({b.turns:g} turns, {b.awards:g} awards)",
+            )
+        everyone = bool(p.capable.all())
+        if result.quiescent and not session.mode.robots_auction and everyone and session.mapa <= p.n_rovers:
+            expect = math.ceil(b.op_awards / session.mapa)
+            if session.auctions != expect:
+                self._report(
+                    "nrta_auctions",
+                    f"{session.auctions} auctions for {b.op_awards} tasks at MAPA {session.mapa} (expected {expect})",
+                )
