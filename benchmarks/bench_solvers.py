@@ -73,6 +73,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
     ap.add_argument("--quick", action="store_true", help="2 seeds, no cvxpy at 100 rocks")
+    ap.add_argument("--no-cvxpy-large", action="store_true", help="skip cvxpy at 100 rocks (minutes per seed)")
     ap.add_argument("--time-limit", type=float, default=300.0, help="limit per exact solve (s)")
     ap.add_argument("--peer-time", type=float, default=5.0, help="budget of routing / PyVRP (s)")
     args = ap.parse_args(argv)
@@ -85,7 +86,7 @@ def main(argv: list[str] | None = None) -> None:
     for b in ("highs", "cpsat", "cvxpy"):
         opt50 = time_exact("mars 50x6", lambda s: mars(s), seeds, b, "minsum", lim) or opt50
     print("== min-sum, 100 rocks x 8 rovers")
-    for b in ("highs", "cpsat") if args.quick else ("highs", "cpsat", "cvxpy"):
+    for b in ("highs", "cpsat") if args.quick or args.no_cvxpy_large else ("highs", "cpsat", "cvxpy"):
         time_exact("mars 100x8", lambda s: mars(s, rocks=100, rovers=8), seeds, b, "minsum", lim)
     print("== min-sum, heterogeneous speeds/instruments, 24 tasks x 4 rovers")
     for b in ("highs", "cpsat", "cvxpy"):
