@@ -8,7 +8,7 @@ Public API: :func:`solve_exact`, :func:`lower_bound`, :func:`solve_routing`,
 
 from solvers.api import METHODS, solve
 from solvers.bounds import forest_bound, lower_bound, lp_bound
-from solvers.exact import AUTO_BACKEND, BACKENDS, solve_exact
+from solvers.exact import AUTO_BACKEND, BACKENDS, auto_backend, solve_exact
 from solvers.pyvrp_solver import pyvrp_available, solve_pyvrp
 from solvers.results import BoundResult, ExactResult, HeuristicResult, SolveResult
 from solvers.routing import solve_routing
@@ -25,6 +25,7 @@ __all__ = [
     "SolveResult",
     "TourResult",
     "TsplibInstance",
+    "auto_backend",
     "forest_bound",
     "load_tsplib",
     "lower_bound",

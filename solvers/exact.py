@@ -17,6 +17,7 @@ from collections.abc import Callable
 
 from marsmarket.plan import Plan
 from marsmarket.problem import Problem
+from solvers._arcs import needs_per_rover
 from solvers._common import OBJECTIVES, RawSolution, routes_value
 from solvers.cpsat import solve_cpsat
 from solvers.cvxpy_flow import solve_cvxpy
@@ -33,8 +34,25 @@ _Backend = Callable[[Problem, str, float | None, int, list[list[int]] | None], R
 #: Back ends by name.
 BACKENDS: dict[str, _Backend] = {"highs": solve_highs, "cpsat": solve_cpsat, "cvxpy": solve_cvxpy}
 
-#: What ``backend="auto"`` runs for each objective (chosen by benchmarks/bench_solvers.py).
-AUTO_BACKEND: dict[str, str] = {"minsum": "highs", "minmax": "cpsat"}
+#: What ``backend="auto"`` runs (chosen by benchmarks/bench_solvers.py): HiGHS
+#: branch-and-cut for min-sum with identical rovers (aggregated arcs, the
+#: strongest LP), CP-SAT for heterogeneous rovers and for min-max (both need
+#: rover-indexed arcs, whose LP is weak; CP-SAT's search copes far better).
+AUTO_BACKEND: dict[str, str] = {"minsum": "highs", "minsum-heterogeneous": "cpsat", "minmax": "cpsat"}
+
+
+def auto_backend(problem: Problem, objective: str) -> str:
+    """The back end ``backend="auto"`` picks for ``problem`` and ``objective``.
+
+    Examples
+    --------
+    >>> from marsmarket.scenarios import mars
+    >>> auto_backend(mars(0, rocks=5), "minsum"), auto_backend(mars(0, rocks=5), "minmax")
+    ('highs', 'cpsat')
+    """
+    if objective == "minsum" and needs_per_rover(problem):
+        return AUTO_BACKEND["minsum-heterogeneous"]
+    return AUTO_BACKEND[objective]
 
 
 def solve_exact(
@@ -78,7 +96,7 @@ def solve_exact(
         raise ValueError(f"backend: must be 'auto' or one of {sorted(BACKENDS)}, got {backend!r}")
     if time_limit is not None and not (time_limit > 0):
         raise ValueError(f"time_limit: must be > 0 or None, got {time_limit!r}")
-    name = AUTO_BACKEND[objective] if backend == "auto" else backend
+    name = auto_backend(problem, objective) if backend == "auto" else backend
     t0 = time.perf_counter()
 
     if problem.unassignable:
