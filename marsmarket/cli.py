@@ -117,7 +117,22 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     problem = load_problem(args)
     faults = Faults(loss=args.loss, duplicate=args.duplicate, delay=args.delay, reorder=args.reorder, seed=args.seed)
-    result = run_market(problem, args.mode, args.mapa, seed=args.seed, config=market_config(args), faults=faults)
+    monitor = None
+    if args.verify:
+        from marsmarket.cli_verify import invariant_monitor
+
+        monitor = invariant_monitor()
+    try:
+        result = run_market(
+            problem, args.mode, args.mapa, seed=args.seed, config=market_config(args), faults=faults, monitor=monitor
+        )
+    except AssertionError as exc:  # verify.InvariantViolation: the first violated invariant
+        if monitor is None:
+            raise
+        message = " ".join(str(exc).split())
+        sys.stderr.write(f"marsmarket: invariant violated: {message}\n")
+        emit(args, {"verified": False, "violation": message}, f"invariant violated: {message}")
+        return 1
     if args.out:
         from marsmarket.io import save_plan
 
@@ -128,7 +143,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         save_plan_figure(
             problem, [(f"market {result.mode} MAPA {result.mapa}: {result.cost():.1f} s", result.plan)], args.plot
         )
-    emit(args, result.to_json(), result.summary())
+    out = result.to_json()
+    text = result.summary()
+    if monitor is not None:
+        out.update(verified=True, invariant_checks=monitor.checks)
+        text += f"\n  verified: every market invariant held ({monitor.checks} checks)"
+    emit(args, out, text)
     return 0
 
 
@@ -200,6 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--reorder", action="store_true", help="let messages overtake each other")
     p.add_argument("--plot", metavar="FILE.png", help="draw the field and the routes")
     p.add_argument("-o", "--out", metavar="PLAN.json", help="write the plan file")
+    p.add_argument("--verify", action="store_true", help="check the market invariants after every message")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=cmd_run)
 
@@ -224,6 +245,9 @@ def build_parser() -> argparse.ArgumentParser:
     from marsmarket import cli_solve
 
     cli_solve.register(sub, _add_field_options, _add_market_options, _number, _pos_int)
+    from marsmarket import cli_verify
+
+    cli_verify.register(sub, _number)
     return parser
 
 

@@ -1,0 +1,55 @@
+"""Tests of the verify subcommand and run --verify (marsmarket.cli_verify)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from marsmarket.cli import main
+
+
+def _files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> tuple[Path, Path]:
+    scen, plan = tmp_path / "s.toml", tmp_path / "plan.json"
+    assert main(["scenario", "mars", "--seed", "4", "--rocks", "9", "--rovers", "3", "-o", str(scen)]) == 0
+    assert main(["run", str(scen), "-o", str(plan)]) == 0
+    capsys.readouterr()
+    return scen, plan
+
+
+def test_market_plan_verifies_and_certifies(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A market plan is valid (exit 0) and its certificate's bound is at most its cost."""
+    scen, plan = _files(tmp_path, capsys)
+    assert main(["verify", str(plan), "--scenario", str(scen), "--certify", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["valid"] and d["violations"] == [] and d["bound"] <= d["cost"] + 1e-6
+    assert {"gap", "proven_optimal"} <= set(d)
+
+
+def test_broken_plan_exits_1_with_violations(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A plan that drops a task and repeats another exits 1 listing both kinds."""
+    scen, plan = _files(tmp_path, capsys)
+    routes = json.loads(plan.read_text())["routes"]
+    rover = next(r for r, seq in routes.items() if len(seq) >= 2)
+    routes[rover][1] = routes[rover][0]
+    plan.write_text(json.dumps({"routes": routes}))
+    assert main(["verify", str(plan), "--scenario", str(scen), "--json"]) == 1
+    kinds = {v["kind"] for v in json.loads(capsys.readouterr().out)["violations"]}
+    assert {"duplicate_task", "missing_task"} <= kinds
+
+
+def test_verify_bad_input_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A missing plan file exits 2 with one line naming it."""
+    scen, _ = _files(tmp_path, capsys)
+    assert main(["verify", str(tmp_path / "none.json"), "--scenario", str(scen)]) == 2
+    err = capsys.readouterr().err
+    assert "none.json" in err and err.count("\n") == 1
+
+
+def test_run_verify_under_faults(capsys: pytest.CaptureFixture[str]) -> None:
+    """`run --verify` with loss, duplication and reordering reports every invariant held."""
+    argv = ["run", "--rocks", "12", "--rovers", "3", "--loss", "0.3", "--duplicate", "0.3", "--reorder", "--verify"]
+    assert main([*argv, "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["verified"] is True and d["invariant_checks"] > 0
