@@ -1,0 +1,172 @@
+"""Options of a mission run, and the parsers of the command's fault flags.
+
+Times of faults are seconds after execution starts (quiescence), so
+``--kill r2@100`` kills rover r2 100 s into the mission's execution,
+whatever the auction time was.  Trace times are mission times (from the
+first auction).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from marsmarket.errors import InputError
+from marsmarket.market.modes import MarketConfig
+from marsmarket.problem import Problem, Task
+from marsmarket.stack.executive import ExecutiveParams
+from marsmarket.stack.tasks import RetryPolicy
+
+__all__ = ["MissionOptions", "parse_kill", "parse_blackout", "parse_stuck"]
+
+
+def _time(text: str, field_name: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise InputError(f"must be a number of seconds, got {text!r}", field=field_name) from None
+    if not math.isfinite(v) or v < 0 or v > 1e7:
+        raise InputError(f"must be a number of seconds in [0, 1e7], got {text!r}", field=field_name)
+    return v
+
+
+def parse_kill(text: str) -> tuple[str, float]:
+    """Parse ``ROVER@T`` (kill rover ROVER T s after execution starts).
+
+    Examples
+    --------
+    >>> parse_kill("r2@120")
+    ('r2', 120.0)
+    >>> parse_kill("r2")
+    Traceback (most recent call last):
+        ...
+    marsmarket.errors.InputError: kill: must be ROVER@T (e.g. r2@120), got 'r2'
+    """
+    rover, sep, t = str(text).rpartition("@")
+    if not sep or not rover.strip():
+        raise InputError(f"must be ROVER@T (e.g. r2@120), got {text!r}", field="kill")
+    return rover.strip(), _time(t, "kill")
+
+
+def parse_blackout(text: str) -> tuple[float, float]:
+    """Parse ``T0:T1`` (no communication from T0 to T1 s after execution starts).
+
+    Examples
+    --------
+    >>> parse_blackout("50:120")
+    (50.0, 120.0)
+    >>> parse_blackout("9:3")
+    Traceback (most recent call last):
+        ...
+    marsmarket.errors.InputError: blackout: must have T0 < T1, got '9:3'
+    """
+    a, sep, b = str(text).partition(":")
+    if not sep:
+        raise InputError(f"must be T0:T1 (e.g. 50:120), got {text!r}", field="blackout")
+    t0, t1 = _time(a, "blackout"), _time(b, "blackout")
+    if not t0 < t1:
+        raise InputError(f"must have T0 < T1, got {text!r}", field="blackout")
+    return t0, t1
+
+
+def parse_stuck(text: str) -> tuple[str, float, float]:
+    """Parse ``ROVER@T+D`` (rover bogged on an obstacle from T for D s).
+
+    Examples
+    --------
+    >>> parse_stuck("r3@40+30")
+    ('r3', 40.0, 30.0)
+    """
+    rover, sep, rest = str(text).rpartition("@")
+    t, plus, d = rest.partition("+")
+    if not sep or not plus or not rover.strip():
+        raise InputError(f"must be ROVER@T+D (e.g. r3@40+30), got {text!r}", field="stuck")
+    return rover.strip(), _time(t, "stuck"), _time(d, "stuck")
+
+
+@dataclass(frozen=True)
+class MissionOptions:
+    """What to execute and which faults to inject (all seeded by the mission's seed).
+
+    Parameters
+    ----------
+    kill
+        ``(rover, T)``: the rover dies T s after execution starts.
+    blackout
+        ``(T0, T1)`` windows without any communication.
+    stuck
+        ``(rover, T, D)``: the rover is bogged on an obstacle from T for D s.
+    obstacles
+        Number of craters placed on the field (seeded).
+    hidden
+        Rocks that exist but are not tasks (a survey discovers them).
+    survey
+        Ids of survey waypoints (navigate-only tasks).
+    sensor_range
+        Rock sensor range, m (survey).
+    control_rate
+        Behaviour loop rate, Hz.
+    heartbeat_period, heartbeat_timeout
+        Rovers report every period; silence longer than the timeout (while
+        the link is up) is a death.
+    replan_mode, replan_mapa, market
+        The re-planning market sessions.
+    max_time
+        Safety cap on execution time, s.
+
+    Examples
+    --------
+    >>> MissionOptions(kill=(("r2", 100.0),)).control_rate
+    10.0
+    >>> MissionOptions(control_rate=0)
+    Traceback (most recent call last):
+        ...
+    marsmarket.errors.InputError: control_rate: must be in (0, 1000] Hz, got 0
+    """
+
+    kill: tuple[tuple[str, float], ...] = ()
+    blackout: tuple[tuple[float, float], ...] = ()
+    stuck: tuple[tuple[str, float, float], ...] = ()
+    obstacles: int = 0
+    hidden: tuple[Task, ...] = ()
+    survey: frozenset[str] = frozenset()
+    sensor_range: float = 5.0
+    control_rate: float = 10.0
+    heartbeat_period: float = 1.0
+    heartbeat_timeout: float = 5.0
+    replan_mode: str = "otnorm"
+    replan_mapa: int = 1
+    market: MarketConfig = field(default_factory=MarketConfig)
+    executive: ExecutiveParams = field(default_factory=ExecutiveParams)
+    retry: RetryPolicy = field(default_factory=RetryPolicy)
+    max_time: float = 50_000.0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.control_rate, bool) or not (0 < float(self.control_rate) <= 1000):
+            raise InputError(f"must be in (0, 1000] Hz, got {self.control_rate!r}", field="control_rate")
+        if isinstance(self.obstacles, bool) or not isinstance(self.obstacles, int) or not 0 <= self.obstacles <= 1000:
+            raise InputError(f"must be an integer in [0, 1000], got {self.obstacles!r}", field="obstacles")
+        if not self.heartbeat_timeout > 2 * self.heartbeat_period > 0:
+            raise InputError("must be more than two heartbeat periods", field="heartbeat_timeout")
+        if not self.sensor_range > 0:
+            raise InputError(f"must be > 0, got {self.sensor_range!r}", field="sensor_range")
+        for t0, t1 in self.blackout:
+            if not 0 <= t0 < t1:
+                raise InputError(f"must have 0 <= T0 < T1, got {t0}:{t1}", field="blackout")
+
+    def check(self, problem: Problem) -> None:
+        """Check the rover names against ``problem``.
+
+        Examples
+        --------
+        >>> from marsmarket.problem import Rover
+        >>> MissionOptions(kill=(("r9", 1.0),)).check(Problem((Rover("r1", 0, 0),), ()))
+        Traceback (most recent call last):
+            ...
+        marsmarket.errors.InputError: kill: unknown rover 'r9' (rovers: r1)
+        """
+        names = problem.rover_index
+        for what, items in (("kill", [k[0] for k in self.kill]), ("stuck", [s[0] for s in self.stuck])):
+            for r in items:
+                if r not in names:
+                    raise InputError(f"unknown rover {r!r} (rovers: {', '.join(names)})", field=what)
