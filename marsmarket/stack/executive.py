@@ -346,6 +346,8 @@ class Executive:
         if self.leaf is node:
             self.leaf = None
         self._set(node, NodeState.DONE)
+        if node.parent is None:
+            self.listener.on_complete(node)
         self._propagate()
 
     def _cancel(self, node: Node) -> None:

@@ -222,7 +222,7 @@ def load_region(path: str | os.PathLike[str]) -> Region:
 def _survey_points(region: Region) -> list[tuple[float, float]]:
     """Centres of grid cells whose sensor discs cover the polygon (cell = r * sqrt 2)."""
     poly = region.polygon
-    step = region.sensor_range * math.sqrt(2.0)
+    step = region.sensor_range * math.sqrt(2.0) * 0.98  # margin for the jitter below
     xs, ys = [p[0] for p in poly], [p[1] for p in poly]
     x0, y0 = min(xs), min(ys)
     nx, ny = max(1, math.ceil((max(xs) - x0) / step)), max(1, math.ceil((max(ys) - y0) / step))

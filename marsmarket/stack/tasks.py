@@ -139,7 +139,7 @@ class Measure(Action):
         return self.duration
 
 
-@dataclass
+@dataclass(frozen=True)
 class RetryPolicy:
     """Exception handling of a composite node.
 

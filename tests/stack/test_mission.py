@@ -1,0 +1,110 @@
+"""End-to-end missions on the Mars field: nominal, death, blackout, obstacles, bogging, trace."""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+from pathlib import Path
+
+import pytest
+
+from marsmarket.errors import InputError
+from marsmarket.market import MarketResult
+from marsmarket.scenarios import mars
+from marsmarket.stack import MissionOptions, MissionReport, parse_blackout, parse_kill, parse_stuck, plan_and_execute
+from marsmarket.stack.trace import write_trace
+
+
+@lru_cache(maxsize=None)
+def _run(options: MissionOptions = MissionOptions(), seed: int = 0) -> tuple[MarketResult, MissionReport]:  # noqa: B008
+    return plan_and_execute(mars(seed), seed=seed, options=options)
+
+
+def _done(rep: MissionReport) -> list[str]:
+    return [t for seq in rep.completed.values() for t in seq]
+
+
+def test_nominal_mission_characterises_every_rock_by_its_quiescence_holder() -> None:
+    """No faults: every rock done once, by the rover that held it at quiescence, in its planned order."""
+    res, rep = _run()
+    assert sorted(_done(rep)) == sorted(t.id for t in mars(0).tasks)
+    for rover, seq in rep.completed.items():
+        assert seq == list(res.plan.route(rover))
+    assert rep.reauctioned == [] and rep.lost_tasks == [] and rep.sessions == 0
+
+
+def test_executed_cost_is_within_a_few_percent_of_planned() -> None:
+    """Without obstacles the executed cost is within 5 % of the plan (stand-off and tick rounding)."""
+    res, rep = _run()
+    assert abs(rep.executed_cost - res.cost()) <= 0.05 * res.cost()
+    assert rep.mission_time == pytest.approx(res.auction_time + rep.execution_time)
+
+
+def test_killed_rover_tasks_are_done_by_survivors_and_traced() -> None:
+    """A rover dies mid-mission: its unfinished tasks are re-auctioned and done by others; none lost."""
+    res, rep = _run(MissionOptions(kill=(("r1", 100.0),)))
+    assert sorted(_done(rep)) == sorted(t.id for t in mars(0).tasks) and len(_done(rep)) == 50
+    unfinished = set(res.plan.route("r1")) - set(rep.completed["r1"])
+    assert unfinished and {e["task"] for e in rep.reauctioned} == unfinished
+    assert all(e["from"] == "r1" and e["to"] not in (None, "r1") and e["reason"] == "death" for e in rep.reauctioned)
+    assert rep.lost_tasks == [] and rep.deaths == ["r1"]
+    events = [e["event"] for e in rep.trace.events]
+    assert {"death", "heartbeat-lost", "re-auction", "reassigned"} <= set(events)
+
+
+def test_blackout_mission_completes_and_trading_resumes_after() -> None:
+    """During a blackout rovers carry on; every task completes; auctions resume only after it."""
+    _, rep = _run(MissionOptions(blackout=((50.0, 150.0),)))
+    assert rep.all_done() and len(set(_done(rep))) == 50
+    t_end = next(e["t"] for e in rep.trace.events if e["event"] == "blackout-end")
+    late = [e for e in rep.trace.events if e["event"] == "auction" and e["session"] > 0]
+    assert late and all(e["t"] >= t_end for e in late)
+
+
+def test_obstacle_mission_completes_with_longer_travel() -> None:
+    """With craters every task completes; the executed cost is no longer a straight-line estimate."""
+    res, rep = _run(MissionOptions(obstacles=10))
+    assert rep.all_done() and sorted(_done(rep)) == sorted(t.id for t in mars(0).tasks)
+    assert len(rep.craters) == 10
+
+
+def test_bogged_rover_raises_stuck_and_the_task_goes_back_to_the_market() -> None:
+    """A rover stuck on an obstacle: the monitor raises stuck, the task is re-auctioned to another rover."""
+    _, rep = _run(MissionOptions(stuck=(("r1", 60.0, 40.0),)))
+    assert rep.all_done() and len(set(_done(rep))) == 50 == len(_done(rep))
+    assert rep.reauctioned and all(e["reason"] == "stuck" and e["to"] != "r1" for e in rep.reauctioned)
+    assert any(e["event"] == "fail" and e["reason"] == "stuck" for e in rep.trace.events)
+
+
+def test_same_seed_same_trace_bit_for_bit(tmp_path: Path) -> None:
+    """Two runs with the same seed and faults write identical trace files."""
+    opts = MissionOptions(kill=(("r2", 40.0),), obstacles=4)
+    a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    write_trace(plan_and_execute(mars(2, rocks=20, rovers=4), seed=2, options=opts)[1].trace, a)
+    write_trace(plan_and_execute(mars(2, rocks=20, rovers=4), seed=2, options=opts)[1].trace, b)
+    assert a.read_bytes() == b.read_bytes()
+    lines = [json.loads(x) for x in a.read_text().splitlines()]
+    assert [(e["t"], e["seq"]) for e in lines] == sorted((e["t"], e["seq"]) for e in lines)
+    assert {"auction", "bid", "award", "start", "arrive", "characterise", "complete", "death"} <= {e["event"] for e in lines}
+    assert not list(tmp_path.glob(".trace-*"))
+
+
+def test_report_json_has_the_executed_shape() -> None:
+    """to_json carries the contract's keys with JSON types."""
+    _, rep = _run()
+    obj = json.loads(json.dumps(rep.to_json(), allow_nan=False))
+    for key in ("completed", "executed_cost", "executed_makespan", "mission_time", "reauctioned", "lost_tasks"):
+        assert key in obj
+
+
+def test_fault_flag_parsers_reject_bad_input() -> None:
+    """ROVER@T, T0:T1 and ROVER@T+D parse; malformed ones raise InputError naming the flag."""
+    assert parse_kill("r3@12.5") == ("r3", 12.5)
+    assert parse_blackout("0:10") == (0.0, 10.0)
+    assert parse_stuck("r1@5+20") == ("r1", 5.0, 20.0)
+    for fn, text, field in ((parse_kill, "r3@x", "kill"), (parse_blackout, "5", "blackout"), (parse_stuck, "r1@5", "stuck")):
+        with pytest.raises(InputError) as err:
+            fn(text)  # type: ignore[operator]
+        assert err.value.field == field
+    with pytest.raises(InputError, match="unknown rover"):
+        plan_and_execute(mars(0, rocks=2, rovers=2), options=MissionOptions(kill=(("r9", 1.0),)))

@@ -1,0 +1,92 @@
+"""Tests of the characterise-region request: files, decomposition, survey."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from marsmarket.errors import InputError
+from marsmarket.problem import Problem, Rover, Task
+from marsmarket.stack import plan_and_execute
+from marsmarket.stack.region import decompose_region, load_region, parse_region, point_in_polygon, region_options
+
+TOML = """
+name = "delta"
+polygon = [[10, 10], [60, 10], [60, 50], [10, 50]]
+duration = 4.0
+[[rocks]]
+id = "in-1"
+x = 20.0
+y = 20.0
+[[rocks]]
+id = "out-1"
+x = 70.0
+y = 20.0
+[[rocks]]
+id = "edge-1"
+x = 60.0
+y = 30.0
+duration = 7.0
+"""
+
+
+def test_known_rocks_inside_the_polygon_become_the_tasks(tmp_path: Path) -> None:
+    """Rocks inside (boundary included) become tasks with their durations; rocks outside are dropped."""
+    f = tmp_path / "r.toml"
+    f.write_text(TOML)
+    req = decompose_region(Problem((Rover("r1", 50, 50),), ()), load_region(f))
+    assert [(t.id, t.duration) for t in req.problem.tasks] == [("in-1", 4.0), ("edge-1", 7.0)]
+    assert req.hidden == () and req.survey == frozenset()
+
+
+def test_json_region_files_are_accepted(tmp_path: Path) -> None:
+    """The same keys in JSON load the same region."""
+    f = tmp_path / "r.json"
+    f.write_text(json.dumps({"polygon": [[0, 0], [5, 0], [0, 5]], "rocks": [{"x": 1, "y": 1}]}))
+    assert load_region(f).rocks[0].id == "region-rock-01"
+
+
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        ('polygon = [[0, 0], [1, 1]]', "polygon"),
+        ('polygon = [[0, 0], [1, 1], [2, 2]]', "polygon"),
+        ('polygon = [[0, 0], [1, 0], [0, 1]]\n[[rocks]]\nx = "a"\ny = 1', "rocks[0].x"),
+        ('polygon = [[0, 0], [1, 0], [0, 1]]\ncolour = 3', "colour"),
+        ("polygon = [[0, 0], [1, 0], [0, 1]", None),
+    ],
+)
+def test_bad_region_files_raise_one_line_input_errors(tmp_path: Path, text: str, field: str | None) -> None:
+    """Bad input names the file (and the field) on one line."""
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    with pytest.raises(InputError) as err:
+        load_region(f)
+    assert err.value.file == str(f) and "\n" not in str(err.value)
+    if field:
+        assert err.value.field == field
+
+
+def test_survey_points_cover_the_polygon() -> None:
+    """Every point of the polygon is within sensor range of some survey waypoint."""
+    reg = parse_region({"polygon": [[0, 0], [30, 0], [15, 25]], "sensor_range": 4.0})
+    req = decompose_region(Problem((Rover("r", 0, 0),), ()), reg)
+    pts = [(t.x, t.y) for t in req.problem.tasks]
+    for i in range(31):
+        for j in range(26):
+            if point_in_polygon(float(i), float(j), reg.polygon):
+                assert min((x - i) ** 2 + (y - j) ** 2 for x, y in pts) <= 4.0**2 + 1e-6
+
+
+def test_survey_discovers_the_rocks_and_completes_them() -> None:
+    """Without known rocks, rovers survey, sense every rock in the region and characterise each one."""
+    rocks = tuple(Task(f"rock-{i}", x, y, 3.0) for i, (x, y) in enumerate([(22, 22), (35, 28), (28, 38), (70, 70)]))
+    p = Problem((Rover("r1", 15, 15), Rover("r2", 20, 15)), rocks, name="s")
+    req = decompose_region(p, parse_region({"polygon": [[15, 15], [45, 15], [45, 45], [15, 45]], "sensor_range": 6.0}))
+    assert {t.id for t in req.hidden} == {"rock-0", "rock-1", "rock-2"}
+    _, rep = plan_and_execute(req.problem, seed=3, options=region_options(req))
+    done = {t for seq in rep.completed.values() for t in seq}
+    assert set(rep.discovered) == {"rock-0", "rock-1", "rock-2"}
+    assert done == set(req.survey) | set(rep.discovered) and rep.all_done()
