@@ -35,14 +35,14 @@ from marsmarket.stack.tasks import Backoff, Node, NodeState, Ref
 
 __all__ = [
     "Behaviour",
+    "ExecEvent",
+    "ExecSpawn",
+    "ExecSubscribe",
+    "ExecTerminate",
+    "Executive",
     "ExecutiveListener",
     "ExecutiveObserver",
     "ExecutiveParams",
-    "Executive",
-    "ExecEvent",
-    "ExecSubscribe",
-    "ExecSpawn",
-    "ExecTerminate",
     "exec_address",
 ]
 
@@ -234,6 +234,10 @@ class Executive:
         """Whether no root task is pending or running."""
         return not any(r.state not in _OVER for r in self.roots)
 
+    def _send(self, rover: str, message: object) -> None:
+        if self.bus is not None:
+            self.bus.send(exec_address(self.rover), exec_address(rover), message)
+
     # ------------------------------------------------------------ submit
     def submit(self, root: Node) -> None:
         """Accept a root task; it starts when its constraints allow."""
@@ -242,7 +246,7 @@ class Executive:
         for n in root.walk():
             for ref in (*n.wait_for, *n.start_after):
                 if isinstance(ref, Ref) and ref.rover != self.rover and self.bus is not None:
-                    self.bus.send(exec_address(self.rover), exec_address(ref.rover), ExecSubscribe(ref.node, self.rover))
+                    self._send(ref.rover, ExecSubscribe(ref.node, self.rover))
         self._propagate()
 
     def _index(self, node: Node, parent: Node | None, prefix: str) -> None:
@@ -451,7 +455,7 @@ class Executive:
             self.subscribers.setdefault(msg.node, set()).add(msg.subscriber)
             node = self.nodes.get(msg.node)
             if node is not None and node.state is not NodeState.PENDING and self.bus is not None:
-                self.bus.send(exec_address(self.rover), exec_address(msg.subscriber), ExecEvent(self.rover, node.id, node.state))
+                self._send(msg.subscriber, ExecEvent(self.rover, node.id, node.state))
         elif isinstance(msg, ExecSpawn):
             self.submit(msg.root)
         elif isinstance(msg, ExecTerminate):

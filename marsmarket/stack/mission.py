@@ -14,6 +14,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -158,7 +159,8 @@ class _Mission:
         self.sim = Simulation(self.t0)
         self.bus = _MissionBus(self.sim, latency=options.market.latency)
         hidden_xy = [(t.x, t.y) for t in options.hidden]
-        self.craters = make_craters(problem, options.obstacles, int(streams[0].generate_state(1)[0]), extra_points=hidden_xy)
+        crater_seed = int(streams[0].generate_state(1)[0])
+        self.craters = make_craters(problem, options.obstacles, crater_seed, extra_points=hidden_xy)
         self.world = World(problem, self.craters, options.hidden, options.survey)
         self.world.now = self.t0
         self.trace = Trace()
@@ -202,12 +204,12 @@ class _Mission:
     def _schedule_faults(self) -> None:
         o, t0, index = self.options, self.t0, self.problem.rover_index
         for rover, t in o.kill:
-            self.sim.call_at(t0 + t, lambda k=index[rover]: self._kill(k))
+            self.sim.call_at(t0 + t, partial(self._kill, index[rover]))
         for a, b in o.blackout:
-            self.sim.call_at(t0 + a, lambda: self._link(False))
-            self.sim.call_at(t0 + b, lambda: self._link(True))
+            self.sim.call_at(t0 + a, partial(self._link, False))
+            self.sim.call_at(t0 + b, partial(self._link, True))
         for rover, t, d in o.stuck:
-            self.sim.call_at(t0 + t, lambda k=index[rover], d=d: self._bog(k, d))
+            self.sim.call_at(t0 + t, partial(self._bog, index[rover], d))
 
     def _kill(self, k: int) -> None:
         if not self.alive[k]:

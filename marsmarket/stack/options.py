@@ -17,7 +17,7 @@ from marsmarket.problem import Problem, Task
 from marsmarket.stack.executive import ExecutiveParams
 from marsmarket.stack.tasks import RetryPolicy
 
-__all__ = ["MissionOptions", "parse_kill", "parse_blackout", "parse_stuck"]
+__all__ = ["MissionOptions", "parse_blackout", "parse_kill", "parse_stuck"]
 
 
 def _time(text: str, field_name: str) -> float:

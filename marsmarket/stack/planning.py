@@ -24,7 +24,7 @@ from marsmarket.stack.executive import Executive
 from marsmarket.stack.skills import Sighting
 from marsmarket.stack.tasks import Node, RetryPolicy, characterise_rock, survey_point
 
-__all__ = ["Heartbeat", "Schedule", "PlanningObserver", "PlanningLayer", "CONTROL"]
+__all__ = ["CONTROL", "Heartbeat", "PlanningLayer", "PlanningObserver", "Schedule"]
 
 log = logging.getLogger("marsmarket")
 

@@ -20,7 +20,7 @@ from typing import Any, Generic, Protocol, TypeVar
 
 from marsmarket.bus.sim import Envelope, SimBus
 
-__all__ = ["InPort", "OutPort", "Skill", "connect", "BusLink", "PortValue", "PortListener"]
+__all__ = ["BusLink", "InPort", "OutPort", "PortListener", "PortValue", "Skill", "connect"]
 
 T = TypeVar("T")
 

@@ -37,7 +37,15 @@ from marsmarket.errors import InputError
 from marsmarket.problem import Problem, Task
 from marsmarket.stack.options import MissionOptions
 
-__all__ = ["Region", "RegionRequest", "region_options", "load_region", "parse_region", "decompose_region", "point_in_polygon"]
+__all__ = [
+    "Region",
+    "RegionRequest",
+    "decompose_region",
+    "load_region",
+    "parse_region",
+    "point_in_polygon",
+    "region_options",
+]
 
 log = logging.getLogger("marsmarket")
 
@@ -99,8 +107,8 @@ def point_in_polygon(x: float, y: float, polygon: Sequence[tuple[float, float]])
         (x1, y1), (x2, y2) = polygon[i], polygon[(i + 1) % n]
         # on the edge?
         cross = (x2 - x1) * (y - y1) - (y2 - y1) * (x - x1)
-        if abs(cross) <= 1e-9 * max(1.0, math.hypot(x2 - x1, y2 - y1)) and min(x1, x2) - 1e-9 <= x <= max(x1, x2) + 1e-9 \
-                and min(y1, y2) - 1e-9 <= y <= max(y1, y2) + 1e-9:
+        on_line = abs(cross) <= 1e-9 * max(1.0, math.hypot(x2 - x1, y2 - y1))
+        if on_line and min(x1, x2) - 1e-9 <= x <= max(x1, x2) + 1e-9 and min(y1, y2) - 1e-9 <= y <= max(y1, y2) + 1e-9:
             return True
         if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
             inside = not inside
@@ -152,7 +160,8 @@ def _parse(data: object) -> Region:
         if not isinstance(v, list) or len(v) != 2:
             raise InputError("must be a pair [x, y]", field=f"polygon[{i}]")
         vertices.append((_number(v[0], f"polygon[{i}][0]"), _number(v[1], f"polygon[{i}][1]")))
-    area = 0.5 * abs(sum(x1 * y2 - x2 * y1 for (x1, y1), (x2, y2) in zip(vertices, vertices[1:] + vertices[:1], strict=True)))
+    edges = zip(vertices, vertices[1:] + vertices[:1], strict=True)
+    area = 0.5 * abs(sum(x1 * y2 - x2 * y1 for (x1, y1), (x2, y2) in edges))
     if area <= 1e-9:
         raise InputError("must enclose a non-zero area", field="polygon")
     name = data.get("name", "region")
@@ -226,14 +235,17 @@ def _survey_points(region: Region) -> list[tuple[float, float]]:
     xs, ys = [p[0] for p in poly], [p[1] for p in poly]
     x0, y0 = min(xs), min(ys)
     nx, ny = max(1, math.ceil((max(xs) - x0) / step)), max(1, math.ceil((max(ys) - y0) / step))
-    out = []
+    out: list[tuple[float, float]] = []
     for j in range(ny):
         row = range(nx) if j % 2 == 0 else range(nx - 1, -1, -1)  # boustrophedon order
         for i in row:
             cx, cy = x0 + (i + 0.5) * step, y0 + (j + 0.5) * step
             corners = [(x0 + (i + a) * step, y0 + (j + b) * step) for a in (0, 1) for b in (0, 1)]
-            touches = point_in_polygon(cx, cy, poly) or any(point_in_polygon(x, y, poly) for x, y in corners) or any(
-                x0 + i * step <= vx <= x0 + (i + 1) * step and y0 + j * step <= vy <= y0 + (j + 1) * step for vx, vy in poly
+            lo_x, lo_y = x0 + i * step, y0 + j * step
+            touches = (
+                point_in_polygon(cx, cy, poly)
+                or any(point_in_polygon(x, y, poly) for x, y in corners)
+                or any(lo_x <= vx <= lo_x + step and lo_y <= vy <= lo_y + step for vx, vy in poly)
             )
             if touches:
                 # a tiny deterministic jitter: exact ties on a grid make the scheduler's

@@ -26,21 +26,21 @@ from marsmarket.stack.ports import InPort, OutPort, Skill, connect
 from marsmarket.stack.world import ROVER_RADIUS
 
 __all__ = [
-    "Pose",
-    "Velocity",
-    "Goal",
-    "HoldRequest",
-    "Status",
-    "Sighting",
-    "WorldView",
-    "PoseSensor",
     "GoToWaypoint",
-    "ObstacleAvoidance",
-    "Motor",
+    "Goal",
     "Hold",
+    "HoldRequest",
+    "Motor",
+    "ObstacleAvoidance",
+    "Pose",
+    "PoseSensor",
     "RockSensor",
-    "StationKeeping",
     "RoverBehaviour",
+    "Sighting",
+    "StationKeeping",
+    "Status",
+    "Velocity",
+    "WorldView",
 ]
 
 
@@ -123,8 +123,11 @@ class PoseSensor(Skill):
         self.pose = self.output("pose", Pose)
 
     def run(self, port: InPort[Any]) -> None:
+        t = self.clock.value
+        if t is None:
+            return
         x, y = self.world.pose(self.rover)
-        self.pose.write(Pose(float(port.value), x, y))
+        self.pose.write(Pose(t, x, y))
 
 
 class GoToWaypoint(Skill):
@@ -256,8 +259,9 @@ class Motor(Skill):
         self.command = self.input("command", Velocity)
 
     def run(self, port: InPort[Any]) -> None:
-        v = port.value
-        self.world.set_velocity(self.rover, v.vx, v.vy)
+        v = self.command.value
+        if v is not None:
+            self.world.set_velocity(self.rover, v.vx, v.vy)
 
 
 class Hold(Skill):
@@ -297,8 +301,8 @@ class RockSensor(Skill):
         self._unseen = np.ones(len(self.ids), dtype=bool)
 
     def run(self, port: InPort[Any]) -> None:
-        p = port.value
-        if not self._unseen.any():
+        p = self.pose_in.value
+        if p is None or not self._unseen.any():
             return
         d = np.hypot(self.xy[:, 0] - p.x, self.xy[:, 1] - p.y)
         for i in np.flatnonzero(self._unseen & (d <= self.radius)):
@@ -317,7 +321,9 @@ class StationKeeping(Skill):
         self.goal = self.output("goal", Goal)
 
     def run(self, port: InPort[Any]) -> None:
-        p = port.value
+        p = self.leader.value
+        if p is None:
+            return
         self.goal.write(Goal(p.x + self.offset[0], p.y + self.offset[1], self.tol, tag="station"))
 
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import TYPE_CHECKING
 
 from marsmarket.problem import Task
@@ -31,18 +31,18 @@ if TYPE_CHECKING:
     from marsmarket.stack.executive import Executive
 
 __all__ = [
+    "APPROACH_DISTANCE",
+    "STANDOFF",
+    "Action",
+    "Backoff",
+    "Measure",
+    "Navigate",
+    "Node",
     "NodeState",
     "Ref",
-    "Node",
-    "Action",
-    "Navigate",
-    "Measure",
-    "Backoff",
     "RetryPolicy",
     "characterise_rock",
     "survey_point",
-    "STANDOFF",
-    "APPROACH_DISTANCE",
 ]
 
 #: Centre-to-centre distance of rover and rock while measuring, m.
@@ -51,7 +51,7 @@ STANDOFF = 0.6
 APPROACH_DISTANCE = 2.0
 
 
-class NodeState(str, Enum):
+class NodeState(StrEnum):
     """Life cycle of a task node."""
 
     PENDING = "pending"

@@ -15,6 +15,7 @@ then renamed over the target.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import tempfile
@@ -143,8 +144,6 @@ def write_trace(trace: Trace, path: str | os.PathLike[str]) -> None:
                 fh.write(line + "\n")
         os.replace(tmp, target)
     except OSError as exc:
-        try:
+        with contextlib.suppress(OSError):
             os.unlink(tmp)
-        except OSError:
-            pass
         raise InputError(f"cannot write: {exc.strerror or exc}", file=target) from None

@@ -24,7 +24,7 @@ import pymunk
 from marsmarket.errors import InputError
 from marsmarket.problem import Problem, Task
 
-__all__ = ["Crater", "World", "make_craters", "ROVER_RADIUS", "ROCK_RADIUS"]
+__all__ = ["ROCK_RADIUS", "ROVER_RADIUS", "Crater", "World", "make_craters"]
 
 #: Radius of a rover's body, m.
 ROVER_RADIUS = 0.35
@@ -144,7 +144,8 @@ class World:
         self.space.gravity = (0.0, 0.0)
         static = self.space.static_body
         pad = 3.0
-        lo_x, lo_y = min(0.0, float(problem.rover_xy[:, 0].min())) - pad, min(0.0, float(problem.rover_xy[:, 1].min())) - pad
+        lo_x = min(0.0, float(problem.rover_xy[:, 0].min())) - pad
+        lo_y = min(0.0, float(problem.rover_xy[:, 1].min())) - pad
         hi_x = max(problem.width, float(problem.rover_xy[:, 0].max())) + pad
         hi_y = max(problem.height, float(problem.rover_xy[:, 1].max())) + pad
         corners = [(lo_x, lo_y), (hi_x, lo_y), (hi_x, hi_y), (lo_x, hi_y)]
@@ -182,7 +183,9 @@ class World:
         p = self.bodies[rover].position
         return float(p.x), float(p.y)
 
-    def obstacles_near(self, x0: float, y0: float, x1: float, y1: float, margin: float) -> list[tuple[float, float, float, str]]:
+    def obstacles_near(
+        self, x0: float, y0: float, x1: float, y1: float, margin: float
+    ) -> list[tuple[float, float, float, str]]:
         """Obstacles within ``margin`` (plus their radius) of the segment (x0, y0)-(x1, y1).
 
         Examples

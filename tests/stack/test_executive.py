@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from marsmarket.bus.sim import SimBus, Simulation
+from marsmarket.problem import Task
 from marsmarket.stack.executive import Executive, ExecutiveParams
 from marsmarket.stack.ports import OutPort
 from marsmarket.stack.skills import Goal, Status
 from marsmarket.stack.tasks import Measure, Navigate, Node, NodeState, Ref, RetryPolicy, characterise_rock
-from marsmarket.problem import Task
 
 
 class FakeBehaviour:
@@ -120,7 +120,7 @@ def test_recovery_then_success_completes_the_task() -> None:
 def test_timeout_of_a_root_gives_it_back() -> None:
     """A root whose deadline passes fails with timeout even while its leaf progresses."""
     sim = Simulation()
-    ex, b, lis = _exec(sim)
+    ex, _, lis = _exec(sim)
     ex.submit(Node("slow", timeout=5.0, children=[Node("m", action=Measure(100.0))]))
     sim.run_until(10.0)
     assert lis.failed == [("slow", "timeout")]

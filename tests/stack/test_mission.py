@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -15,7 +15,7 @@ from marsmarket.stack import MissionOptions, MissionReport, parse_blackout, pars
 from marsmarket.stack.trace import write_trace
 
 
-@lru_cache(maxsize=None)
+@cache
 def _run(options: MissionOptions = MissionOptions(), seed: int = 0) -> tuple[MarketResult, MissionReport]:  # noqa: B008
     return plan_and_execute(mars(seed), seed=seed, options=options)
 
@@ -63,7 +63,7 @@ def test_blackout_mission_completes_and_trading_resumes_after() -> None:
 
 def test_obstacle_mission_completes_with_longer_travel() -> None:
     """With craters every task completes; the executed cost is no longer a straight-line estimate."""
-    res, rep = _run(MissionOptions(obstacles=10))
+    _, rep = _run(MissionOptions(obstacles=10))
     assert rep.all_done() and sorted(_done(rep)) == sorted(t.id for t in mars(0).tasks)
     assert len(rep.craters) == 10
 
@@ -85,7 +85,8 @@ def test_same_seed_same_trace_bit_for_bit(tmp_path: Path) -> None:
     assert a.read_bytes() == b.read_bytes()
     lines = [json.loads(x) for x in a.read_text().splitlines()]
     assert [(e["t"], e["seq"]) for e in lines] == sorted((e["t"], e["seq"]) for e in lines)
-    assert {"auction", "bid", "award", "start", "arrive", "characterise", "complete", "death"} <= {e["event"] for e in lines}
+    kinds = {e["event"] for e in lines}
+    assert {"auction", "bid", "award", "start", "arrive", "characterise", "complete", "death"} <= kinds
     assert not list(tmp_path.glob(".trace-*"))
 
 
@@ -102,7 +103,8 @@ def test_fault_flag_parsers_reject_bad_input() -> None:
     assert parse_kill("r3@12.5") == ("r3", 12.5)
     assert parse_blackout("0:10") == (0.0, 10.0)
     assert parse_stuck("r1@5+20") == ("r1", 5.0, 20.0)
-    for fn, text, field in ((parse_kill, "r3@x", "kill"), (parse_blackout, "5", "blackout"), (parse_stuck, "r1@5", "stuck")):
+    bad = ((parse_kill, "r3@x", "kill"), (parse_blackout, "5", "blackout"), (parse_stuck, "r1@5", "stuck"))
+    for fn, text, field in bad:
         with pytest.raises(InputError) as err:
             fn(text)  # type: ignore[operator]
         assert err.value.field == field

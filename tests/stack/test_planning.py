@@ -56,7 +56,7 @@ def test_newer_schedule_replaces_the_queue_without_redoing_work() -> None:
     """A newer schedule version replaces the queue minus what is done or running; older ones are ignored."""
     sim = Simulation()
     bus = SimBus(sim)
-    layer, ex = _layer(sim, bus, ("a", "b"))
+    layer, _ = _layer(sim, bus, ("a", "b"))
     layer.start()
     bus.send(CONTROL, "r1", Schedule("r1", 2, ("a", "c", "d"), done=("d",)))
     bus.send(CONTROL, "r1", Schedule("r1", 1, ("b",)))
@@ -65,7 +65,8 @@ def test_newer_schedule_replaces_the_queue_without_redoing_work() -> None:
 
 
 def _control(sim: Simulation, bus: SimBus) -> MissionControl:
-    p = Problem((Rover("r1", 0, 0), Rover("r2", 10, 0)), tuple(Task(t, x, 0.0, 1.0) for t, x in (("a", 1), ("b", 9), ("c", 5))))
+    tasks3 = tuple(Task(t, x, 0.0, 1.0) for t, x in (("a", 1), ("b", 9), ("c", 5)))
+    p = Problem((Rover("r1", 0, 0), Rover("r2", 10, 0)), tasks3)
     tasks = {t.id: t for t in p.tasks}
     return MissionControl(p, sim, bus, tasks, {"r1": ("a", "c"), "r2": ("b",)}, heartbeat_timeout=3.0)
 

@@ -41,7 +41,7 @@ def test_connecting_ports_of_different_types_is_refused() -> None:
 
 
 def _drive(world: World, b: RoverBehaviour, seconds: float, dt: float = 0.1) -> None:
-    for k in range(int(round(seconds / dt))):
+    for k in range(round(seconds / dt)):
         world.now = k * dt
         b.tick(k * dt)
         world.step(dt)
