@@ -23,15 +23,26 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
 from marsmarket.bus.sim import Envelope, SimBus, Simulation
-from marsmarket.stack.ports import OutPort
-from marsmarket.stack.skills import Goal, Status
+from marsmarket.stack.interfaces import (
+    Behaviour,
+    ExecEvent,
+    ExecSpawn,
+    ExecSubscribe,
+    ExecTerminate,
+    ExecutiveListener,
+    ExecutiveObserver,
+    exec_address,
+)
+from marsmarket.stack.skills import Status
 from marsmarket.stack.tasks import Backoff, Node, NodeState, Ref
+from marsmarket.stack.world import ROVER_RADIUS
 
 __all__ = [
     "Behaviour",
@@ -48,59 +59,10 @@ __all__ = [
 
 log = logging.getLogger("marsmarket")
 
+#: Room (m) kept between the rover's body and an obstacle at a chosen goal.
+FREE_MARGIN = 0.05
 _ACTIVE = (NodeState.RUNNING, NodeState.DONE)
 _OVER = (NodeState.DONE, NodeState.FAILED, NodeState.CANCELLED)
-
-
-def exec_address(rover: str) -> str:
-    """Bus name of a rover's executive.
-
-    Examples
-    --------
-    >>> exec_address("r1")
-    'exec/r1'
-    """
-    return f"exec/{rover}"
-
-
-class Behaviour(Protocol):
-    """What the executive commands in the behavioural layer."""
-
-    status: OutPort[Status]
-
-    def go_to(self, goal: Goal) -> None:
-        """Drive to a goal."""
-        ...
-
-    def keep_still(self, until: float, tag: str = "") -> None:
-        """Hold position until a time."""
-        ...
-
-    def stop(self) -> None:
-        """Drop every goal."""
-        ...
-
-
-class ExecutiveListener(Protocol):
-    """The layer above (planning): hears how root tasks end."""
-
-    def on_complete(self, root: Node) -> None:
-        """A root task is done."""
-        ...
-
-    def on_failed(self, root: Node, reason: str) -> None:
-        """A root task failed and no handler could recover it."""
-        ...
-
-
-class ExecutiveObserver:
-    """Trace hook of an executive; every method is a no-op to override."""
-
-    def on_state(self, rover: str, node: Node, t: float) -> None:
-        """A node changed state (``node.state``)."""
-
-    def on_exception(self, rover: str, node: Node, reason: str, handled: bool, t: float) -> None:
-        """A node raised ``reason``; ``handled`` when a policy will retry."""
 
 
 @dataclass(frozen=True)
@@ -118,37 +80,6 @@ class ExecutiveParams:
     min_progress: float = 0.2
     timeout_factor: float = 3.0
     timeout_slack: float = 60.0
-
-
-@dataclass(frozen=True, slots=True)
-class ExecEvent:
-    """Node ``node`` of ``rover`` is now in ``state``."""
-
-    rover: str
-    node: str
-    state: NodeState
-
-
-@dataclass(frozen=True, slots=True)
-class ExecSubscribe:
-    """``subscriber`` wants the state changes of node ``node``."""
-
-    node: str
-    subscriber: str
-
-
-@dataclass(frozen=True, slots=True)
-class ExecSpawn:
-    """Run ``root`` on the recipient's executive."""
-
-    root: Node
-
-
-@dataclass(frozen=True, slots=True)
-class ExecTerminate:
-    """Cancel node ``node`` on the recipient's executive."""
-
-    node: str
 
 
 class Executive:
@@ -172,6 +103,9 @@ class Executive:
         For constraints, spawns and terminations across rovers (optional).
     seed
         Seeds the recovery manoeuvres.
+    clearance
+        ``(x, y, exclude) -> m`` free space around a point (the rover's map);
+        goals are moved off obstacles with it.
     """
 
     def __init__(
@@ -186,6 +120,7 @@ class Executive:
         params: ExecutiveParams | None = None,
         observer: ExecutiveObserver | None = None,
         seed: int = 0,
+        clearance: Callable[[float, float, str], float] | None = None,
     ) -> None:
         self.rover = rover
         self.sim = sim
@@ -197,6 +132,7 @@ class Executive:
         self.params = params or ExecutiveParams()
         self.observer = observer or ExecutiveObserver()
         self.rng = np.random.default_rng(seed)
+        self.clearance = clearance
         self.alive = True
         self.roots: list[Node] = []
         self.nodes: dict[str, Node] = {}
@@ -215,6 +151,12 @@ class Executive:
         """The rover's position now."""
         pos: tuple[float, float] = self._pose()
         return pos
+
+    def is_free(self, x: float, y: float, exclude: str = "") -> bool:
+        """Whether the rover's body fits at ``(x, y)`` with a margin (always, without a map)."""
+        if self.clearance is None:
+            return True
+        return self.clearance(x, y, exclude) >= ROVER_RADIUS + FREE_MARGIN
 
     def rng_angle(self) -> float:
         """A seeded random heading for a recovery manoeuvre."""

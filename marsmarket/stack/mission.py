@@ -177,7 +177,7 @@ class _Mission:
             )
             layer.executive = Executive(
                 rover.id, self.sim, b, pose, rover.speed, layer, self.bus, options.executive, self.trace,
-                seed=int(streams[2 + k].generate_state(1)[0]),
+                seed=int(streams[2 + k].generate_state(1)[0]), clearance=self.world.clearance,
             )
             if b.rock_sensor is not None:
                 b.rock_sensor.sighting.subscribe(layer.on_sighting)

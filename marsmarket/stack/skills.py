@@ -171,7 +171,8 @@ class ObstacleAvoidance(Skill):
 
     Of the obstacles the straight course would hit within the look-ahead,
     the nearest is passed on its tangent (the side closer to the course);
-    inside an obstacle's safety ring the rover is pushed outwards.  The
+    inside an obstacle's safety ring the rover is pushed outwards.  An
+    obstacle whose ring holds the goal is not avoided.  The
     obstacle list is refreshed every ``refresh`` ticks from the world.
     """
 
@@ -204,13 +205,18 @@ class ObstacleAvoidance(Skill):
         ux, uy = v.vx / s, v.vy / s
         if self._age <= 0:
             goal = self.goal_in.value
-            exclude = goal.exclude if goal is not None else ""
             reach = 3.0 * self.lookahead
-            self._near = [
-                o
-                for o in self.world.obstacles_near(p.x, p.y, p.x + ux * reach, p.y + uy * reach, self.lookahead)
-                if not (exclude and o[3] == exclude)
-            ]
+            near = self.world.obstacles_near(p.x, p.y, p.x + ux * reach, p.y + uy * reach, self.lookahead)
+            if goal is not None:
+                # an obstacle whose safety ring holds the goal is not avoided (the target rock, a
+                # rock touching it, a crater rim): contact physics keeps the body out of it
+                ring = ROVER_RADIUS + self.margin
+                near = [
+                    o for o in near
+                    if not (goal.exclude and o[3] == goal.exclude)
+                    and math.hypot(o[0] - goal.x, o[1] - goal.y) >= o[2] + ring
+                ]
+            self._near = near
             self._age = self.refresh
         self._age -= 1
         self.command.write(self._steer(p, ux, uy, s))

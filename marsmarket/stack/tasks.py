@@ -104,6 +104,10 @@ class Navigate(Action):
         else:
             k = (d - self.standoff) / d
             gx, gy = px + dx * k, py + dy * k
+        if self.standoff > 0 and not ex.is_free(gx, gy, self.exclude):
+            # the stand-off point on the way in is blocked (a neighbouring rock, a crater rim):
+            # take the free point of the stand-off circle nearest to the rover
+            gx, gy = _free_on_circle(ex, self.x, self.y, self.standoff, px, py, self.exclude, (gx, gy))
         self.goal = Goal(gx, gy, self.tol, self.exclude, node.id)
         ex.behaviour.go_to(self.goal)
         return math.hypot(gx - px, gy - py) / ex.speed
@@ -113,6 +117,18 @@ class Navigate(Action):
             return None
         px, py = ex.behaviour_pose()
         return math.hypot(self.goal.x - px, self.goal.y - py)
+
+
+def _free_on_circle(
+    ex: Executive, cx: float, cy: float, radius: float, px: float, py: float, exclude: str,
+    fallback: tuple[float, float],
+) -> tuple[float, float]:
+    points = [(cx + radius * math.cos(a * math.pi / 18), cy + radius * math.sin(a * math.pi / 18)) for a in range(36)]
+    points.sort(key=lambda q: (q[0] - px) ** 2 + (q[1] - py) ** 2)
+    for q in points:
+        if ex.is_free(q[0], q[1], exclude):
+            return q
+    return fallback
 
 
 @dataclass

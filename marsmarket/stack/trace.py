@@ -25,7 +25,7 @@ from typing import Any
 from marsmarket.errors import InputError
 from marsmarket.market.traders import AuctionRecord
 from marsmarket.stack.control import ControlObserver
-from marsmarket.stack.executive import ExecutiveObserver
+from marsmarket.stack.interfaces import ExecutiveObserver
 from marsmarket.stack.planning import PlanningObserver
 from marsmarket.stack.tasks import Node, NodeState
 

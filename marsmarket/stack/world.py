@@ -206,6 +206,24 @@ class World:
         keep = np.flatnonzero(d <= obs[:, 2] + margin)
         return [(float(obs[i, 0]), float(obs[i, 1]), float(obs[i, 2]), self.obstacle_keys[i]) for i in keep]
 
+    def clearance(self, x: float, y: float, exclude: str = "") -> float:
+        """Distance from ``(x, y)`` to the nearest obstacle's surface (``exclude``: a rock id to ignore).
+
+        Examples
+        --------
+        >>> from marsmarket.problem import Rover
+        >>> w = World(Problem((Rover("r", 0, 0),), (Task("a", 1, 0), Task("b", 5, 0))))
+        >>> round(w.clearance(0.0, 0.0, exclude="a"), 6)
+        4.85
+        """
+        obs = self.obstacles
+        if not len(obs):
+            return math.inf
+        d = np.hypot(obs[:, 0] - x, obs[:, 1] - y) - obs[:, 2]
+        if exclude:
+            d = d[[k != exclude for k in self.obstacle_keys]]
+        return float(d.min()) if len(d) else math.inf
+
     # ------------------------------------------------------------ acting
     def set_velocity(self, rover: int, vx: float, vy: float) -> None:
         """Motor command: drive at ``(vx, vy)`` (clipped to the rover's speed)."""

@@ -135,7 +135,7 @@ def test_terminate_and_spawn_on_another_rover() -> None:
     ex1.spawn_on("r2", Node("help", action=Measure(50.0)))
     sim.run_until(1.0)
     assert b2.log == ["hold help"]
-    from marsmarket.stack.executive import ExecTerminate, exec_address
+    from marsmarket.stack.interfaces import ExecTerminate, exec_address
 
     bus.send(exec_address("r1"), exec_address("r2"), ExecTerminate("help"))
     sim.run_until(2.0)

@@ -9,9 +9,18 @@ from pathlib import Path
 import pytest
 
 from marsmarket.errors import InputError
-from marsmarket.market import MarketResult
+from marsmarket.market import MarketResult, MarketSession
+from marsmarket.problem import Problem, Rover, Task
 from marsmarket.scenarios import mars
-from marsmarket.stack import MissionOptions, MissionReport, parse_blackout, parse_kill, parse_stuck, plan_and_execute
+from marsmarket.stack import (
+    MissionOptions,
+    MissionReport,
+    execute_mission,
+    parse_blackout,
+    parse_kill,
+    parse_stuck,
+    plan_and_execute,
+)
 from marsmarket.stack.trace import write_trace
 
 
@@ -74,6 +83,14 @@ def test_bogged_rover_raises_stuck_and_the_task_goes_back_to_the_market() -> Non
     assert rep.all_done() and len(set(_done(rep))) == 50 == len(_done(rep))
     assert rep.reauctioned and all(e["reason"] == "stuck" and e["to"] != "r1" for e in rep.reauctioned)
     assert any(e["event"] == "fail" and e["reason"] == "stuck" for e in rep.trace.events)
+
+
+def test_touching_rocks_and_a_crater_in_the_way_are_still_characterised() -> None:
+    """Two rocks 4 cm apart and a crater across the path: both rocks done by one rover, no give-back."""
+    p = Problem((Rover("r1", 5.0, 50.0),), (Task("a", 40.0, 50.0, 2.0), Task("b", 40.03, 50.03, 2.0)))
+    res = MarketSession(p).run()
+    rep = execute_mission(p, res, MissionOptions(obstacles=0))
+    assert sorted(rep.completed["r1"]) == ["a", "b"] and rep.reauctioned == []
 
 
 def test_same_seed_same_trace_bit_for_bit(tmp_path: Path) -> None:
