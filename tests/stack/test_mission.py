@@ -85,8 +85,8 @@ def test_bogged_rover_raises_stuck_and_the_task_goes_back_to_the_market() -> Non
     assert any(e["event"] == "fail" and e["reason"] == "stuck" for e in rep.trace.events)
 
 
-def test_touching_rocks_and_a_crater_in_the_way_are_still_characterised() -> None:
-    """Two rocks 4 cm apart and a crater across the path: both rocks done by one rover, no give-back."""
+def test_touching_rocks_are_both_characterised() -> None:
+    """Two rocks 4 cm apart (bodies touching): one rover characterises both, nothing is given back."""
     p = Problem((Rover("r1", 5.0, 50.0),), (Task("a", 40.0, 50.0, 2.0), Task("b", 40.03, 50.03, 2.0)))
     res = MarketSession(p).run()
     rep = execute_mission(p, res, MissionOptions(obstacles=0))
