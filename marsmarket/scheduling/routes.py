@@ -187,7 +187,7 @@ def or_opt(start: Sequence[float], d: Sequence[Sequence[float]], route: list[int
                 # length removed by cutting the segment out and closing the gap
                 cut = p_row[s0] + (d[s1][nxt] - p_row[nxt] if nxt >= 0 else 0.0)
                 rest = route[:i] + route[i + seg :]
-                best, best_j, best_rev = -1e-9, -1, False
+                best, best_j, best_rev = 1e-9, -1, False  # strictly improving moves only
                 for j in range(len(rest) + 1):
                     if j == i:
                         continue

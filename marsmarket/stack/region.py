@@ -231,7 +231,7 @@ def load_region(path: str | os.PathLike[str]) -> Region:
 def _survey_points(region: Region) -> list[tuple[float, float]]:
     """Centres of grid cells whose sensor discs cover the polygon (cell = r * sqrt 2)."""
     poly = region.polygon
-    step = region.sensor_range * math.sqrt(2.0) * 0.98  # margin for the jitter below
+    step = region.sensor_range * math.sqrt(2.0)
     xs, ys = [p[0] for p in poly], [p[1] for p in poly]
     x0, y0 = min(xs), min(ys)
     nx, ny = max(1, math.ceil((max(xs) - x0) / step)), max(1, math.ceil((max(ys) - y0) / step))
@@ -248,10 +248,7 @@ def _survey_points(region: Region) -> list[tuple[float, float]]:
                 or any(lo_x <= vx <= lo_x + step and lo_y <= vy <= lo_y + step for vx, vy in poly)
             )
             if touches:
-                # a tiny deterministic jitter: exact ties on a grid make the scheduler's
-                # or-opt cycle on zero-gain moves (see the stack's report to the lead)
-                k = len(out) + 1
-                out.append((cx + ((k * 0.6180339887) % 1.0 - 0.5) * 0.02, cy + ((k * 0.7548776662) % 1.0 - 0.5) * 0.02))
+                out.append((cx, cy))
     return out
 
 

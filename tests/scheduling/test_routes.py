@@ -72,3 +72,13 @@ def test_local_search_finds_the_line_order() -> None:
     route = [0, 1, 2, 3, 4]
     local_search(g.start[0], g.d, route)
     assert route == [1, 3, 4, 2, 0]
+
+
+def test_local_search_terminates_on_exact_ties() -> None:
+    """On a regular grid (many zero-gain moves) local search stops: it only takes strict improvements."""
+    pts = [(float(i), float(j)) for i in range(4) for j in range(4)]
+    p = Problem((Rover("r", 0, 0),), tuple(Task(f"t{k}", x, y) for k, (x, y) in enumerate(pts)))
+    g = Geometry(p)
+    route = list(range(16))
+    local_search(g.start[0], g.d, route)
+    assert sorted(route) == list(range(16))
