@@ -111,21 +111,23 @@ def _add_market_options(p: argparse.ArgumentParser, mode: bool = True) -> None:
 
 # ---------------------------------------------------------------- commands
 def cmd_run(args: argparse.Namespace) -> int:
-    """``marsmarket run``: the market to quiescence on one scenario."""
+    """``marsmarket run``: the market to quiescence on one scenario (and, with --execute, the mission)."""
     from marsmarket.bus.sim import Faults
-    from marsmarket.market.session import run_market
+    from marsmarket.cli_execute import execute, mission_setup
+    from marsmarket.market.session import MarketSession
 
-    problem = load_problem(args)
+    problem, mission = mission_setup(args, load_problem(args))
     faults = Faults(loss=args.loss, duplicate=args.duplicate, delay=args.delay, reorder=args.reorder, seed=args.seed)
     monitor = None
     if args.verify:
         from marsmarket.cli_verify import invariant_monitor
 
         monitor = invariant_monitor()
+    session = MarketSession(
+        problem, args.mode, args.mapa, seed=args.seed, config=market_config(args), faults=faults, monitor=monitor
+    )
     try:
-        result = run_market(
-            problem, args.mode, args.mapa, seed=args.seed, config=market_config(args), faults=faults, monitor=monitor
-        )
+        result = session.run()
     except AssertionError as exc:  # verify.InvariantViolation: the first violated invariant
         if monitor is None:
             raise
@@ -137,17 +139,19 @@ def cmd_run(args: argparse.Namespace) -> int:
         from marsmarket.io import save_plan
 
         save_plan(result.plan, args.out, {"scenario": problem.name, "mode": result.mode, "mapa": result.mapa})
-    if args.plot:
-        from marsmarket.plotting import save_plan_figure
-
-        save_plan_figure(
-            problem, [(f"market {result.mode} MAPA {result.mapa}: {result.cost():.1f} s", result.plan)], args.plot
-        )
     out = result.to_json()
     text = result.summary()
     if monitor is not None:
         out.update(verified=True, invariant_checks=monitor.checks)
         text += f"\n  verified: every market invariant held ({monitor.checks} checks)"
+    if mission is not None:
+        out["executed"], mission_text = execute(args, problem, session, result, mission)
+        text += "\n" + mission_text
+    elif args.plot:
+        from marsmarket.plotting import save_plan_figure
+
+        title = f"market {result.mode} MAPA {result.mapa}: {result.cost():.1f} s"
+        save_plan_figure(problem, [(title, result.plan)], args.plot)
     emit(args, out, text)
     return 0
 
@@ -221,6 +225,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="FILE.png", help="draw the field and the routes")
     p.add_argument("-o", "--out", metavar="PLAN.json", help="write the plan file")
     p.add_argument("--verify", action="store_true", help="check the market invariants after every message")
+    from marsmarket.cli_execute import add_options
+
+    add_options(p, _nonneg_int)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=cmd_run)
 
