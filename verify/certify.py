@@ -22,8 +22,10 @@ __all__ = ["OPTIMAL_RTOL", "Certificate", "certify", "incoming_arc_bound"]
 
 log = logging.getLogger("marsmarket")
 
-#: A plan whose cost is within this relative distance of the bound is proven optimal.
-OPTIMAL_RTOL = 1e-6
+#: A plan whose cost is within this relative distance of the bound is proven optimal
+#: (the exact back ends stop at a relative gap of about 1e-5: CP-SAT reports a bound
+#: of 0.99999 for an optimum of 1).
+OPTIMAL_RTOL = 1e-4
 
 
 def incoming_arc_bound(problem: Problem) -> float:
@@ -168,7 +170,10 @@ def certify(problem: Problem, plan: Plan, *, time_limit: float | None = 10.0, ex
     gap: float | None = None
     proven = False
     if cost is not None:
-        raw = 0.0 if cost <= 0.0 else (cost - bound) / cost
-        gap = max(0.0, raw) if valid else raw  # an invalid plan may undercut the bound: say so
+        if cost > 0.0:
+            raw = (cost - bound) / cost
+            gap = max(0.0, raw) if valid else raw  # an invalid plan may undercut the bound: say so
+        elif bound <= 1e-12:
+            gap = 0.0
         proven = valid and cost <= bound + OPTIMAL_RTOL * max(1.0, abs(bound))
     return Certificate(valid, cost, float(bound), method, gap, proven)

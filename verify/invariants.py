@@ -24,8 +24,9 @@ fault:
 
 Rules that only hold without faults (a lost bid can empty an auction, a late
 award changes a route after its owner bid) are checked only on undisturbed
-runs (no faults, no drops, no trader down): every trade lowers the real
-travel time by more than epsilon, quiescence within
+runs (no faults, no drops, no trader down): every award is acknowledged
+before the next auction closes, every trade lowers the real travel time by
+more than epsilon, quiescence within
 :func:`verify.quiescence.quiescence_bound`, and with NRTA exactly
 ``ceil(tasks / MAPA)`` auctions when MAPA is at most the number of rovers and
 every rover can do every task.
@@ -323,6 +324,10 @@ class MarketInvariants(MarketMonitor):
             self._close_robotrader(session, record)
         if seller in self._routes:
             self._routes[seller] = tuple(session.traders[seller].scheduler.route)  # type: ignore[attr-defined]
+        if not self.disturbed:  # fault-free, an award is acknowledged two latencies after it is sent
+            for a in session.in_flight():
+                if a.auction != record.auction:
+                    self._report("ack", f"award {a.award} of auction {a.auction} still unacknowledged", a.task, a.buyer)
         b = self.bound
         if b is not None and not self.disturbed and session.turns + 1 > b.turns:
             self._report("quiescence", f"turn {session.turns + 1} exceeds the fault-free bound {b.turns:g}")

@@ -1,0 +1,75 @@
+"""Tests of verify.certify and the bounds: valid, tight on optima, graceful without solvers."""
+
+from __future__ import annotations
+
+import sys
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from marsmarket.market import run_market
+from marsmarket.plan import Plan
+from marsmarket.problem import Problem, Rover, Task
+from marsmarket.scenarios import mars
+from verify import brute_force, certify, incoming_arc_bound
+from verify.strategies import problems
+
+
+@given(problems(max_tasks=6))
+def test_incoming_arc_bound_never_exceeds_the_optimum(p: Problem) -> None:
+    """The solver-free incoming-arc bound is at most the brute-force optimum."""
+    best, plan = brute_force(p)
+    assert plan is not None and abs(plan.cost(p) - best) <= 1e-9 * max(1.0, best)
+    assert incoming_arc_bound(p) <= best + 1e-9 * max(1.0, best)
+
+
+@settings(max_examples=8)
+@given(problems(max_tasks=6))
+def test_certify_proves_brute_force_optima(p: Problem) -> None:
+    """The brute-force plan is certified optimal; its bound is never above its cost."""
+    best, plan = brute_force(p)
+    assert plan is not None
+    cert = certify(p, plan, time_limit=20.0)
+    assert cert.valid and cert.bound is not None and cert.bound <= best + 1e-6 * max(1.0, best)
+    assert cert.proven_optimal or cert.bound_method in ("incoming-arc", "lp")
+
+
+def test_certify_without_solvers_uses_its_own_bound(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With solvers not importable the certificate falls back to the incoming-arc bound."""
+    monkeypatch.setitem(sys.modules, "solvers", None)
+    p = mars(0, rocks=6, rovers=2)
+    cert = certify(p, run_market(p, "otnorm", 1).plan)
+    assert cert.bound_method == "incoming-arc" and cert.bound == incoming_arc_bound(p)
+    assert cert.gap is not None and 0.0 <= cert.gap < 1.0
+
+
+def test_certificate_of_a_poor_plan_has_a_positive_gap() -> None:
+    """A valid but wasteful plan is not proven optimal and has a positive gap."""
+    p = Problem((Rover("r", 0, 0),), (Task("a", 1, 0), Task("b", 2, 0), Task("c", 3, 0)))
+    cert = certify(p, Plan({"r": ["c", "a", "b"]}))
+    assert cert.valid and not cert.proven_optimal and cert.gap is not None and cert.gap > 0.3
+
+
+def test_infeasible_problem_gets_no_bound() -> None:
+    """A problem with a task no rover can do is certified infeasible, not crashed on."""
+    p = Problem((Rover("r", 0, 0, instruments=frozenset()),), (Task("x", 1, 1, instrument="laser"),))
+    cert = certify(p, Plan({"r": []}))
+    assert (cert.valid, cert.bound, cert.bound_method, cert.proven_optimal) == (False, None, "infeasible", False)
+    assert "infeasible" in cert.summary()
+
+
+def test_invalid_plan_is_never_proven_optimal() -> None:
+    """A plan that leaves a task out may undercut the bound but is never proven optimal."""
+    p = mars(1, rocks=5, rovers=2)
+    cert = certify(p, Plan({"r1": [p.tasks[0].id]}))
+    assert not cert.valid and not cert.proven_optimal and cert.gap is not None and cert.gap < 0
+
+
+@given(st.integers(0, 3))
+def test_market_cost_is_at_least_the_certified_bound(seed: int) -> None:
+    """A market plan's cost is never below the certified lower bound."""
+    p = mars(seed, rocks=10, rovers=3)
+    cert = certify(p, run_market(p, "otnorm", 2, seed=seed).plan)
+    assert cert.valid and cert.cost is not None and cert.bound is not None
+    assert cert.cost >= cert.bound - 1e-6 * cert.bound

@@ -1,0 +1,141 @@
+"""Tests of verify.MarketInvariants: silent on correct runs, loud on planted protocol bugs."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import marsmarket.market.traders as traders
+from marsmarket.bus.sim import Faults
+from marsmarket.market import MarketConfig, MarketSession, Mode, clear_optrader
+from marsmarket.market.messages import Bid
+from marsmarket.problem import Problem
+from marsmarket.scenarios import mars
+from marsmarket.scheduling.scheduler import SchedulerSpec
+from verify import InvariantViolation, MarketInvariants, brute_force, check_plan, quiescence_bound
+from verify.strategies import faults, problems
+
+FAST = MarketConfig(scheduler=SchedulerSpec("insertion"), max_rounds=200)
+
+
+def _run(p: Problem, mode: str, mapa: int = 2, seed: int = 0, **kw: object) -> tuple[MarketInvariants, object]:
+    mon = MarketInvariants()
+    res = MarketSession(p, mode, mapa, seed, monitor=mon, **kw).run()  # type: ignore[arg-type]
+    return mon, res
+
+
+@pytest.mark.parametrize("mode", [m.value for m in Mode])
+@pytest.mark.parametrize("faulty", [False, True])
+def test_no_violation_in_any_mode(mode: str, faulty: bool) -> None:
+    """Every mode, with and without heavy faults, runs with zero invariant violations."""
+    for seed in range(2):
+        f = Faults(loss=0.3, duplicate=0.3, delay=3.0, reorder=True, seed=seed) if faulty else None
+        mon, res = _run(mars(seed, rocks=12, rovers=3), mode, 2, seed, faults=f)
+        assert mon.violations == [] and mon.checks > 10 and res.quiescent  # type: ignore[attr-defined]
+
+
+@given(problems(max_tasks=7), st.sampled_from(list(Mode)), st.integers(1, 4), faults(), st.integers(0, 99))
+def test_market_never_beats_brute_force_and_plan_is_valid(
+    p: Problem, mode: Mode, mapa: int, bus: Faults, seed: int
+) -> None:
+    """On tiny problems under faults the market plan is valid and never below the optimum."""
+    mon, res = _run(p, mode, mapa, seed, faults=bus, config=FAST)
+    assert mon.violations == []
+    assert res.quiescent  # type: ignore[attr-defined]
+    assert [v for v in check_plan(p, res.plan) if v.kind != "unassignable"] == []  # type: ignore[attr-defined]
+    best, _ = brute_force(p)
+    assert res.cost() >= best - 1e-6 * max(1.0, best)  # type: ignore[attr-defined]
+
+
+@given(problems(max_tasks=7, instruments=False), st.integers(1, 4), st.integers(0, 99), st.booleans())
+def test_nrta_auction_count_is_ceil_tasks_over_mapa(p: Problem, mapa: int, seed: int, rand: bool) -> None:
+    """NRTA (and its random baseline) holds exactly ceil(n / MAPA) auctions when MAPA <= rovers."""
+    mapa = min(mapa, p.n_rovers)
+    mon, res = _run(p, "nrta-otrand" if rand else "nrta", mapa, seed)
+    assert mon.violations == []
+    assert res.auctions == math.ceil(p.n_tasks / mapa)  # type: ignore[attr-defined]
+
+
+@settings(max_examples=20)
+@given(problems(max_tasks=7), st.sampled_from(list(Mode)), st.integers(1, 3), st.sampled_from([0.01, 1.0]))
+def test_fault_free_runs_stay_within_the_quiescence_bound(p: Problem, mode: Mode, mapa: int, eps: float) -> None:
+    """Fault-free runs quiesce within the derived bound on awards and turns."""
+    cfg = MarketConfig(epsilon=eps, scheduler=SchedulerSpec("insertion"))
+    mon, res = _run(p, mode.value, mapa, 0, config=cfg)
+    b = quiescence_bound(p, mode, eps)
+    assert mon.violations == [] and not mon.disturbed
+    assert res.awards <= b.awards and res.rounds <= b.turns  # type: ignore[attr-defined]
+
+
+# ------------------------------------------------------------ planted bugs
+def _two_per_bidder(bids: Mapping[str, Bid], offered: Sequence[str], mapa: int, index: Mapping[str, int]) -> list:  # type: ignore[type-arg]
+    first = clear_optrader(bids, offered, 1, index)
+    if not first:
+        return first
+    buyer = first[0][0]
+    more = [(buyer, t, p) for t, p in bids[buyer].prices if t != first[0][1]][:1]
+    return first + more
+
+
+def _no_reserve(bids: Mapping[str, Bid], reserves: Mapping[str, float], index: Mapping[str, int]) -> object:
+    offers = [(p, b, t) for b, bid in bids.items() for t, p in bid.prices if t in reserves]
+    if not offers:
+        return None
+    p, b, t = min(offers)
+    return b, t, p
+
+
+def test_planted_second_award_to_one_bidder_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
+    """An OpTrader that awards two tasks to one bidder violates one-per-bidder."""
+    monkeypatch.setattr(traders, "clear_optrader", _two_per_bidder)
+    with pytest.raises(InvariantViolation, match=r"one_per_bidder|mapa"):
+        MarketSession(mars(0, rocks=8, rovers=3), "nrta", 3, monitor=MarketInvariants(strict=True)).run()
+
+
+def test_planted_skipped_reserve_check_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A RoboTrader selling at or above its reserve is caught."""
+    monkeypatch.setattr(traders, "clear_robotrader", _no_reserve)
+    mon = MarketInvariants()
+    MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1, config=FAST, monitor=mon).run()
+    assert "reserve" in {v.kind for v in mon.violations}
+
+
+def test_planted_free_epsilon_is_caught() -> None:
+    """Bidders that forget to add epsilon to their cost are caught at their first bid."""
+    s = MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1, config=MarketConfig(epsilon=0.5))
+    s.monitor = mon = MarketInvariants()
+    for r in s.robots:
+        r.epsilon = 0.0
+    s.run()
+    assert "bid_price" in {v.kind for v in mon.violations}
+
+
+def test_planted_dropped_ack_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A buyer that never acknowledges an award is caught before the next auction closes."""
+    orig = traders.RoboTrader.on_award
+
+    def no_ack(self: traders.RoboTrader, award: traders.Award) -> None:
+        send, self.bus.send = self.bus.send, lambda *a: None  # type: ignore[method-assign]
+        try:
+            orig(self, award)
+        finally:
+            self.bus.send = send  # type: ignore[method-assign]
+
+    monkeypatch.setattr(traders.RoboTrader, "on_award", no_ack)
+    with pytest.raises(InvariantViolation, match="ack"):
+        MarketSession(mars(0, rocks=6, rovers=2), "nrta", 1, config=FAST, monitor=MarketInvariants(strict=True)).run()
+
+
+def test_strict_violation_is_one_line() -> None:
+    """A strict monitor raises InvariantViolation whose message is one line with its kind."""
+    s = MarketSession(mars(0, rocks=6, rovers=2), "otnorm", 1, config=MarketConfig(epsilon=0.5))
+    s.monitor = MarketInvariants(strict=True)
+    for r in s.robots:
+        r.epsilon = 0.0
+    with pytest.raises(InvariantViolation) as info:
+        s.run()
+    assert "\n" not in str(info.value) and str(info.value).startswith("bid_price: ")

@@ -1,0 +1,76 @@
+"""Tests of verify.verify_files: the JSON shape, the summary, bad files as InputError."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from marsmarket.errors import InputError
+from marsmarket.io import save_plan, save_scenario
+from marsmarket.market import run_market
+from marsmarket.plan import Plan
+from marsmarket.scenarios import mars
+from verify import verify_files
+
+
+@pytest.fixture
+def files(tmp_path: Path) -> tuple[Path, Path]:
+    p = mars(2, rocks=8, rovers=3)
+    save_scenario(p, tmp_path / "s.toml")
+    plan = run_market(p, "otnorm", 1, seed=2).plan
+    save_plan(plan, tmp_path / "p.json", {"claimed_cost": plan.cost(p)})
+    return tmp_path / "p.json", tmp_path / "s.toml"
+
+
+def test_valid_plan_file_json_shape(files: tuple[Path, Path]) -> None:
+    """A valid plan gives exactly valid, violations and cost; exit status 0."""
+    rep = verify_files(*files)
+    out = rep.to_json()
+    assert list(out) == ["valid", "violations", "cost"] and out["valid"] is True and out["violations"] == []
+    assert rep.exit_status == 0 and "valid" in rep.summary()
+    json.dumps(out, allow_nan=False)
+
+
+def test_certify_adds_bound_gap_and_proof(files: tuple[Path, Path]) -> None:
+    """With certify the JSON also has bound, gap, proven_optimal (finite or null)."""
+    out = verify_files(*files, certify=True).to_json()
+    assert {"bound", "gap", "proven_optimal"} <= set(out)
+    assert out["bound"] <= out["cost"] + 1e-6 and 0.0 <= out["gap"] < 1.0
+    json.dumps(out, allow_nan=False)
+
+
+def test_invalid_plan_lists_violations(files: tuple[Path, Path], tmp_path: Path) -> None:
+    """A broken plan is invalid, exit status 1, each violation with kind/message/task/rover."""
+    _, scenario = files
+    bad = tmp_path / "bad.json"
+    save_plan(Plan({"r1": ["rock-01", "rock-01"], "zz": []}), bad, {"claimed_cost": 3.0})
+    rep = verify_files(bad, scenario, certify=True)
+    out = rep.to_json()
+    assert out["valid"] is False and rep.exit_status == 1 and out["cost"] is None
+    assert {"unknown_rover", "duplicate_task", "missing_task"} <= {v["kind"] for v in out["violations"]}
+    assert all(list(v) == ["kind", "message", "task", "rover"] for v in out["violations"])
+    assert out["proven_optimal"] is False
+    assert len(rep.summary().splitlines()) == 2 + len(out["violations"])
+
+
+def test_bad_files_are_input_errors_naming_the_file(files: tuple[Path, Path], tmp_path: Path) -> None:
+    """A missing, broken or wrongly typed plan or scenario file is an InputError naming it."""
+    plan, scenario = files
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"routes": ')
+    typed = tmp_path / "typed.json"
+    typed.write_text('{"routes": {"r1": []}, "claimed_cost": "cheap"}')
+    for args in [
+        (tmp_path / "nope.json", scenario),
+        (plan, tmp_path / "nope.toml"),
+        (broken, scenario),
+        (typed, scenario),
+    ]:
+        with pytest.raises(InputError) as info:
+            verify_files(*args)
+        msg = str(info.value)
+        assert "\n" not in msg and (str(args[0]) in msg or str(args[1]) in msg)
+    with pytest.raises(InputError, match="claimed_cost"):
+        verify_files(typed, scenario)
