@@ -42,7 +42,7 @@ def solve(
         Seconds; ``None`` means no limit for ``"exact"`` and 5 s for the
         local-search peers (SSI ignores it).
     backend
-        Exact back end (``"auto"``, ``"highs"``, ``"cpsat"``, ``"cvxpy"``).
+        Exact back end (``"auto"``, ``"highs"``, ``"cpsat"``, ``"cvxpy"``, ``"subsets"``).
     seed
         Seed.
 

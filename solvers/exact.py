@@ -22,6 +22,7 @@ from solvers._common import OBJECTIVES, RawSolution, routes_value
 from solvers.cpsat import solve_cpsat
 from solvers.cvxpy_flow import solve_cvxpy
 from solvers.highs_mip import solve_highs
+from solvers.minmax import solve_subsets, subsets_suitable
 from solvers.results import ExactResult, relative_gap
 from solvers.ssi import ssi_routes
 
@@ -32,13 +33,26 @@ log = logging.getLogger("marsmarket")
 _Backend = Callable[[Problem, str, float | None, int, list[list[int]] | None], RawSolution]
 
 #: Back ends by name.
-BACKENDS: dict[str, _Backend] = {"highs": solve_highs, "cpsat": solve_cpsat, "cvxpy": solve_cvxpy}
+BACKENDS: dict[str, _Backend] = {
+    "highs": solve_highs,
+    "cpsat": solve_cpsat,
+    "cvxpy": solve_cvxpy,
+    "subsets": solve_subsets,
+}
 
 #: What ``backend="auto"`` runs (chosen by benchmarks/bench_solvers.py): HiGHS
 #: branch-and-cut for min-sum with identical rovers (aggregated arcs, the
 #: strongest LP), CP-SAT for heterogeneous rovers and for min-max (both need
 #: rover-indexed arcs, whose LP is weak; CP-SAT's search copes far better).
-AUTO_BACKEND: dict[str, str] = {"minsum": "highs", "minsum-heterogeneous": "cpsat", "minmax": "cpsat"}
+#: Min-max up to :data:`solvers.minmax.MAX_TASKS` tasks goes to the subset
+#: enumeration of :mod:`solvers.minmax` (20 x 3 in ~1-2 s where CP-SAT needs
+#: minutes), larger min-max to CP-SAT.
+AUTO_BACKEND: dict[str, str] = {
+    "minsum": "highs",
+    "minsum-heterogeneous": "cpsat",
+    "minmax": "subsets",
+    "minmax-large": "cpsat",
+}
 
 
 def auto_backend(problem: Problem, objective: str) -> str:
@@ -48,10 +62,14 @@ def auto_backend(problem: Problem, objective: str) -> str:
     --------
     >>> from marsmarket.scenarios import mars
     >>> auto_backend(mars(0, rocks=5), "minsum"), auto_backend(mars(0, rocks=5), "minmax")
-    ('highs', 'cpsat')
+    ('highs', 'subsets')
+    >>> auto_backend(mars(0, rocks=50), "minmax")
+    'cpsat'
     """
     if objective == "minsum" and needs_per_rover(problem):
         return AUTO_BACKEND["minsum-heterogeneous"]
+    if objective == "minmax" and not subsets_suitable(problem):
+        return AUTO_BACKEND["minmax-large"]
     return AUTO_BACKEND[objective]
 
 
@@ -73,7 +91,8 @@ def solve_exact(
     time_limit
         Wall seconds, or ``None`` for no limit.
     backend
-        ``"auto"``, ``"highs"``, ``"cpsat"`` or ``"cvxpy"``.
+        ``"auto"``, ``"highs"``, ``"cpsat"``, ``"cvxpy"`` or ``"subsets"``
+        (min-max subset enumeration; hands min-sum and large problems to CP-SAT).
     seed
         Solver seed; the same inputs and seed give the same plan.
 

@@ -57,7 +57,7 @@ class ExactResult:
     runtime
         Wall seconds.
     backend
-        The back end that ran: ``"highs"``, ``"cvxpy"``, ``"cpsat"`` or ``"none"``.
+        The back end that ran: ``"highs"``, ``"cvxpy"``, ``"cpsat"``, ``"subsets"`` or ``"none"``.
     sense
         ``"minsum"`` or ``"minmax"``.
     message
