@@ -214,7 +214,10 @@ TASK_MUTATIONS: dict[str, tuple[Mutation, bool]] = {
 
 @st.composite
 def broken_scenarios(draw: st.DrawFn) -> tuple[dict[str, Any], str, bool]:
-    """A scenario object with one or two mutations: ``(data, names, must_fail)``."""
+    """A scenario object with one or two mutations: ``(data, names, must_fail)``.
+
+    ``must_fail`` is that of the last mutation, which nothing can undo.
+    """
     d = json.loads(json.dumps(draw(scenario_dicts())))
     names, fail = [], False
     for _ in range(draw(st.integers(1, 2))):
@@ -226,7 +229,7 @@ def broken_scenarios(draw: st.DrawFn) -> tuple[dict[str, Any], str, bool]:
         except (KeyError, IndexError, TypeError):
             continue  # an earlier mutation removed what this one edits
         names.append(name)
-        fail = fail or must
+        fail = must  # a later mutation may undo an earlier one (e.g. delete the broken table)
     return d, "+".join(names), fail
 
 
