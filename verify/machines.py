@@ -122,12 +122,13 @@ class MarketMachine(RuleBasedStateMachine):
         assert self.session is not None
         return self.session
 
-    @rule()
-    def turn(self) -> None:
-        """One turn of the round robin (an auction if the trader has something to sell)."""
+    @rule(k=st.integers(1, 4))
+    def turn(self, k: int) -> None:
+        """``k`` turns of the round robin (an auction each, if the trader has something to sell)."""
         STATS["steps"] += 1
-        if self._s().step():
-            STATS["turns"] += 1
+        for _ in range(k):
+            if self._s().step():
+                STATS["turns"] += 1
 
     @rule()
     def deliver_one(self) -> None:
