@@ -48,10 +48,22 @@ class InputError(MarsmarketError, ValueError):
         return InputError(self.problem, field=field, file=self.file)
 
     def __str__(self) -> str:
-        parts = [p for p in (self.file, self.field) if p]
-        # one line, always: a problem text must never break the contract
+        # one line, always: no part (a file name, a key read from a file, the
+        # problem text) may break the one-line contract of the command
+        parts = [_one_line(p) for p in (self.file, self.field) if p]
         text = " ".join(self.problem.split())
-        return ": ".join([*parts, text])
+        return ": ".join([*parts, _one_line(text)])
+
+
+def _one_line(text: str) -> str:
+    r"""Escape line breaks and other unprintable characters.
+
+    Examples
+    --------
+    >>> _one_line("r\n1")
+    'r\\n1'
+    """
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 class PlanError(InputError):
