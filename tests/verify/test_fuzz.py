@@ -16,8 +16,7 @@ from verify.fuzz import dump_json, judge_cli, judge_plan_file, judge_scenario_fi
 from verify.strategies import broken_scenarios, scenario_dicts, to_toml
 
 DIR = Path(tempfile.mkdtemp(prefix="verify-fuzz-"))
-# keys without line breaks: a key with one is the known bug pinned in test_line_break_in_a_plan_key_*
-_key = st.text(st.characters(blacklist_categories=("Cc", "Zl", "Zp")), max_size=6)
+_key = st.text(max_size=6)
 _json = st.recursive(
     st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8),
     lambda inner: st.lists(inner, max_size=4) | st.dictionaries(_key, inner, max_size=4),
@@ -55,9 +54,8 @@ def test_plan_files_of_any_json_shape(obj: object) -> None:
     judge_plan_file(write_input(DIR, "q.json", dump_json({"routes": obj})))
 
 
-@pytest.mark.xfail(strict=True, reason="bug: InputError puts the raw field (a route key with a newline) in its message")
 def test_line_break_in_a_plan_key_gives_one_line() -> None:
-    """A rover key with a line break in a plan file still gives a one-line error (marsmarket.errors bug)."""
+    """A rover key with a line break in a plan file still gives a one-line error (regression, fixed in 5371363)."""
     judge_plan_file(write_input(DIR, "nl.json", json.dumps({"routes": {"r\n1": None}})))
 
 

@@ -23,7 +23,7 @@ FAST = MarketConfig(scheduler=SchedulerSpec("insertion"), max_rounds=200)
 
 
 def _run(p: Problem, mode: str, mapa: int = 2, seed: int = 0, **kw: object) -> tuple[MarketInvariants, object]:
-    mon = MarketInvariants()
+    mon = MarketInvariants(strict=True)  # strict: a broken market stops at its first violation
     res = MarketSession(p, mode, mapa, seed, monitor=mon, **kw).run()  # type: ignore[arg-type]
     return mon, res
 
