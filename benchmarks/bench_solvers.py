@@ -4,6 +4,7 @@ A script, not a test: it measures and prints.  Run from the repository root:
 
     python benchmarks/bench_solvers.py            # everything (about 15-20 min on 2 cores)
     python benchmarks/bench_solvers.py --quick    # seeds 0..1, no cvxpy at 100 rocks
+    python benchmarks/bench_solvers.py --minmax-only --time-limit 120   # min-max rows only
 """
 
 from __future__ import annotations
@@ -68,18 +69,34 @@ def time_exact(
     return optima
 
 
+def minmax_rows(seeds: list[int], limit: float, backends: list[str]) -> None:
+    """Min-max rows: 20 x 3 per back end, then the subset back end on 24 x 4 and heterogeneous 24 x 4."""
+    print("== min-max, 20 tasks x 3 rovers (Mars field)")
+    for b in backends:
+        time_exact("minmax 20x3", lambda s: mars(s, rocks=20, rovers=3), seeds, b, "minmax", limit)
+    print("== min-max, 24 tasks x 4 rovers (Mars field) and heterogeneous 24 x 4")
+    time_exact("minmax 24x4", lambda s: mars(s, rocks=24, rovers=4), seeds, "subsets", "minmax", limit)
+    time_exact("minmax hetero 24x4", hetero, seeds, "subsets", "minmax", limit)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Run the benchmark and print a report."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
     ap.add_argument("--quick", action="store_true", help="2 seeds, no cvxpy at 100 rocks")
     ap.add_argument("--no-cvxpy-large", action="store_true", help="skip cvxpy at 100 rocks (minutes per seed)")
+    ap.add_argument("--minmax-only", action="store_true", help="only the min-max rows (20x3, 24x4, hetero)")
+    ap.add_argument("--minmax-backends", default="subsets,cpsat,highs", help="comma list for min-max 20x3")
     ap.add_argument("--time-limit", type=float, default=300.0, help="limit per exact solve (s)")
     ap.add_argument("--peer-time", type=float, default=5.0, help="budget of routing / PyVRP (s)")
     args = ap.parse_args(argv)
     seeds = list(range(2 if args.quick else args.seeds))
     lim = args.time_limit
     t0 = time.perf_counter()
+    if args.minmax_only:
+        minmax_rows(seeds, lim, args.minmax_backends.split(","))
+        print(f"total benchmark time {time.perf_counter() - t0:.0f} s")
+        return
 
     print("== min-sum, 50 rocks x 6 rovers (Mars field)")
     opt50: dict[int, float] = {}
@@ -91,9 +108,7 @@ def main(argv: list[str] | None = None) -> None:
     print("== min-sum, heterogeneous speeds/instruments, 24 tasks x 4 rovers")
     for b in ("highs", "cpsat", "cvxpy"):
         time_exact("hetero 24x4", hetero, seeds, b, "minsum", lim)
-    print("== min-max, 20 tasks x 3 rovers (Mars field)")
-    for b in ("cpsat", "highs"):
-        time_exact("minmax 20x3", lambda s: mars(s, rocks=20, rovers=3), seeds, b, "minmax", lim)
+    minmax_rows(seeds, lim, ["subsets", "cpsat", "highs"])
 
     print("== bounds and peers vs the optimum, 50 rocks x 6 rovers (gap %: mean (max))")
     gaps: dict[str, list[float]] = {}
