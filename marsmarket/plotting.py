@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
 
 from marsmarket.errors import InputError
 from marsmarket.plan import Plan
 from marsmarket.problem import Problem
 
-__all__ = ["plot_plan", "save_plan_figure"]
+__all__ = ["plot_plan", "save_figure", "save_plan_figure"]
 
 
 def plot_plan(problem: Problem, plan: Plan, ax: object = None, title: str | None = None, alpha: float = 1.0) -> object:
@@ -73,9 +75,26 @@ def save_plan_figure(problem: Problem, plans: Sequence[tuple[str, Plan]], path: 
     for ax, (title, plan) in zip(axes[0], plans, strict=True):
         plot_plan(problem, plan, ax=ax, title=title)
     fig.tight_layout()
+    save_figure(fig, path)
+
+
+def save_figure(fig: Any, path: str | os.PathLike[str]) -> None:
+    """Write ``fig`` as PNG through a temporary file and a rename, then close it.
+
+    Raises
+    ------
+    InputError
+        When the file cannot be written (nothing is left half-written).
+    """
+    import matplotlib.pyplot as plt
+
+    target = Path(path)
+    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
     try:
-        fig.savefig(os.fspath(path), dpi=110)
+        fig.savefig(tmp, dpi=110, format="png")
+        os.replace(tmp, target)
     except OSError as exc:
+        tmp.unlink(missing_ok=True)
         raise InputError(f"cannot write: {exc.strerror or exc}", file=str(path)) from None
     finally:
         plt.close(fig)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import os
 from typing import Any
 
-from marsmarket.errors import InputError
 from marsmarket.plan import Plan
+from marsmarket.plotting import save_figure
 from marsmarket.stack.mission import MissionReport
 
 __all__ = ["plot_mission", "save_mission_figure"]
@@ -95,9 +95,4 @@ def save_mission_figure(report: MissionReport, plan: Plan, path: str | os.PathLi
     fig, axes = plt.subplots(1, 2, figsize=(12, 6))
     plot_mission(report, plan, axes)
     fig.tight_layout()
-    try:
-        fig.savefig(os.fspath(path), dpi=110)
-    except OSError as exc:
-        raise InputError(f"cannot write: {exc.strerror or exc}", file=str(path)) from None
-    finally:
-        plt.close(fig)
+    save_figure(fig, path)
