@@ -8,12 +8,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from marsmarket.market import run_market
+from marsmarket.market import MarketConfig, run_market
 from marsmarket.plan import Plan
 from marsmarket.problem import Problem, Rover, Task
 from marsmarket.scenarios import mars
 from verify import brute_force, certify, incoming_arc_bound
 from verify.strategies import problems
+
+#: A round cap, so that a broken market cannot hang the suite.
+BOUNDED = MarketConfig(max_rounds=300)
 
 
 @given(problems(max_tasks=6))
@@ -39,7 +42,7 @@ def test_certify_without_solvers_uses_its_own_bound(monkeypatch: pytest.MonkeyPa
     """With solvers not importable the certificate falls back to the incoming-arc bound."""
     monkeypatch.setitem(sys.modules, "solvers", None)
     p = mars(0, rocks=6, rovers=2)
-    cert = certify(p, run_market(p, "otnorm", 1).plan)
+    cert = certify(p, run_market(p, "otnorm", 1, config=BOUNDED).plan)
     assert cert.bound_method == "incoming-arc" and cert.bound == incoming_arc_bound(p)
     assert cert.gap is not None and 0.0 <= cert.gap < 1.0
 
@@ -70,6 +73,6 @@ def test_invalid_plan_is_never_proven_optimal() -> None:
 def test_market_cost_is_at_least_the_certified_bound(seed: int) -> None:
     """A market plan's cost is never below the certified lower bound."""
     p = mars(seed, rocks=10, rovers=3)
-    cert = certify(p, run_market(p, "otnorm", 2, seed=seed).plan)
+    cert = certify(p, run_market(p, "otnorm", 2, seed=seed, config=BOUNDED).plan)
     assert cert.valid and cert.cost is not None and cert.bound is not None
     assert cert.cost >= cert.bound - 1e-6 * cert.bound

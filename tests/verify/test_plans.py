@@ -9,7 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from marsmarket.errors import InputError
-from marsmarket.market import run_market
+from marsmarket.market import MarketConfig, run_market
 from marsmarket.plan import Plan
 from marsmarket.problem import Problem, Rover, Task
 from marsmarket.scenarios import mars
@@ -21,6 +21,9 @@ P = Problem(
     (Task("a", 3, 4, duration=1.0, instrument="cam"), Task("b", 10, 5), Task("c", 10, 10, instrument="drill")),
 )
 GOOD = Plan({"r1": ["a"], "r2": ["b", "c"]})
+
+#: A round cap, so that a broken market cannot hang the suite.
+BOUNDED = MarketConfig(max_rounds=300)
 
 
 def _kinds(plan: Plan, extra: dict[str, object] | None = None, problem: Problem = P) -> list[str]:
@@ -80,7 +83,7 @@ def test_market_and_exact_solver_plans_pass() -> None:
     solvers = pytest.importorskip("solvers")
     p = mars(3, rocks=12, rovers=3)
     for mode in ("nrta", "otrand", "otfirst", "otnorm", "otafter"):
-        assert check_plan(p, run_market(p, mode, 2, seed=3).plan) == []
+        assert check_plan(p, run_market(p, mode, 2, seed=3, config=BOUNDED).plan) == []
     res = solvers.solve_exact(p)
     assert res.plan is not None and check_plan(p, res.plan) == []
 

@@ -9,17 +9,20 @@ import pytest
 
 from marsmarket.errors import InputError
 from marsmarket.io import save_plan, save_scenario
-from marsmarket.market import run_market
+from marsmarket.market import MarketConfig, run_market
 from marsmarket.plan import Plan
 from marsmarket.scenarios import mars
 from verify import verify_files
+
+#: A round cap, so that a broken market cannot hang the suite.
+BOUNDED = MarketConfig(max_rounds=300)
 
 
 @pytest.fixture
 def files(tmp_path: Path) -> tuple[Path, Path]:
     p = mars(2, rocks=8, rovers=3)
     save_scenario(p, tmp_path / "s.toml")
-    plan = run_market(p, "otnorm", 1, seed=2).plan
+    plan = run_market(p, "otnorm", 1, seed=2, config=BOUNDED).plan
     save_plan(plan, tmp_path / "p.json", {"claimed_cost": plan.cost(p)})
     return tmp_path / "p.json", tmp_path / "s.toml"
 
