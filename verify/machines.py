@@ -48,7 +48,7 @@ __all__ = ["FINISH_TURNS", "STATS", "MarketMachine", "OwnershipModel"]
 STATS: Counter[str] = Counter()
 
 #: Most turns the machine takes to finish a run after healing the bus.
-FINISH_TURNS = 3000
+FINISH_TURNS = 500
 
 
 class OwnershipModel(MarketInvariants):

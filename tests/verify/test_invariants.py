@@ -34,7 +34,7 @@ def test_no_violation_in_any_mode(mode: str, faulty: bool) -> None:
     """Every mode, with and without heavy faults, runs with zero invariant violations."""
     for seed in range(2):
         f = Faults(loss=0.3, duplicate=0.3, delay=3.0, reorder=True, seed=seed) if faulty else None
-        mon, res = _run(mars(seed, rocks=12, rovers=3), mode, 2, seed, faults=f)
+        mon, res = _run(mars(seed, rocks=12, rovers=3), mode, 2, seed, faults=f, config=MarketConfig(max_rounds=500))
         assert mon.violations == [] and mon.checks > 10 and res.quiescent  # type: ignore[attr-defined]
 
 
