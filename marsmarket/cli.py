@@ -23,7 +23,11 @@ Handler = Callable[[argparse.Namespace], int]
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (exit status 2)."""
+    """argparse with one-line errors (exit status 2) and no abbreviated options."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
         raise InputError(" ".join(message.split()), field="arguments")
@@ -54,6 +58,29 @@ def _number(text: str) -> float:
     if not math.isfinite(v):
         raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
     return v
+
+
+def _pos_number(text: str) -> float:
+    v = _number(text)
+    if not 0 < v <= 1e7:
+        raise argparse.ArgumentTypeError(f"must be a number of seconds in (0, 1e7], got {text!r}")
+    return v
+
+
+def check_output(path: str | None, option: str) -> None:
+    """Refuse, before any work, an output path that cannot be written."""
+    if path is None:
+        return
+    from pathlib import Path
+
+    p = Path(path)
+    if not path.strip():
+        raise InputError("must be a file name, got an empty string", field=option)
+    if p.is_dir():
+        raise InputError("is a directory, not a file", file=path, field=option)
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"directory {str(parent)!r} does not exist", file=path, field=option)
 
 
 def emit(args: argparse.Namespace, obj: dict[str, Any], text: str) -> None:
@@ -116,6 +143,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from marsmarket.cli_execute import execute, mission_setup
     from marsmarket.market.session import MarketSession
 
+    for path, option in ((args.out, "--out"), (args.plot, "--plot"), (getattr(args, "trace", None), "--trace")):
+        check_output(path, option)
     problem, mission = mission_setup(args, load_problem(args))
     faults = Faults(loss=args.loss, duplicate=args.duplicate, delay=args.delay, reorder=args.reorder, seed=args.seed)
     monitor = None
@@ -153,7 +182,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         title = f"market {result.mode} MAPA {result.mapa}: {result.cost():.1f} s"
         save_plan_figure(problem, [(title, result.plan)], args.plot)
     emit(args, out, text)
-    return 0
+    return 0 if result.quiescent else 1
 
 
 def cmd_scenario(args: argparse.Namespace) -> int:
@@ -161,6 +190,7 @@ def cmd_scenario(args: argparse.Namespace) -> int:
     from marsmarket.io import save_scenario
     from marsmarket.scenarios import mars
 
+    check_output(args.output, "--output")
     problem = mars(args.seed, rocks=args.rocks, rovers=args.rovers, cluster_radius=args.cluster_radius)
     save_scenario(problem, args.output)
     emit(
@@ -251,10 +281,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     from marsmarket import cli_solve
 
-    cli_solve.register(sub, _add_field_options, _add_market_options, _number, _pos_int)
+    cli_solve.register(sub, _add_field_options, _add_market_options, _pos_number, _pos_int)
     from marsmarket import cli_verify
 
-    cli_verify.register(sub, _number)
+    cli_verify.register(sub, _pos_number)
     return parser
 
 
@@ -275,6 +305,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("marsmarket: interrupted\n")
         return 130
+    except Exception as exc:  # a bug of ours: still one line, never a traceback
+        message = " ".join(f"internal error: {type(exc).__name__}: {exc}".split())[:2000]
+        sys.stderr.write(f"marsmarket: {message}\n")
+        if want_json:
+            sys.stdout.write(json.dumps({"error": message, "status": 1}) + "\n")
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

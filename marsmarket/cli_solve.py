@@ -17,8 +17,9 @@ def _finite(x: float | None) -> float | None:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     """``marsmarket solve``: exact optimum (or a peer) of a scenario or a TSPLIB tour."""
-    from marsmarket.cli import emit, load_problem
+    from marsmarket.cli import check_output, emit, load_problem
 
+    check_output(args.plot, "--plot")
     source = args.scenario
     if source is not None and str(source).lower().endswith(".tsp"):
         if args.method != "exact":
@@ -46,8 +47,22 @@ def cmd_solve(args: argparse.Namespace) -> int:
     problem = load_problem(args)
     try:
         res = solve(problem, args.method, args.objective, args.time_limit, seed=args.seed)
-    except ValueError as exc:
-        raise InputError(str(exc), field="--objective") from None
+    except ValueError as exc:  # an option the method cannot take (e.g. pyvrp and minmax)
+        raise InputError(str(exc), field="arguments") from None
+    except RuntimeError as exc:  # a heuristic found no plan within its budget
+        obj0 = {
+            "scenario": problem.name,
+            "status": "unknown",
+            "objective": None,
+            "bound": None,
+            "gap": None,
+            "routes": {},
+            "runtime": None,
+            "method": args.method,
+            "message": " ".join(str(exc).split()),
+        }
+        emit(args, obj0, f"{problem.describe()}\n{args.method}: no plan ({obj0['message']})")
+        return 1
     if args.plot and res.plan is not None:
         from marsmarket.plotting import save_plan_figure
 
@@ -71,9 +86,10 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """``marsmarket compare``: every market mode beside SSI, routing and the optimum."""
-    from marsmarket.cli import emit, load_problem, market_config
+    from marsmarket.cli import check_output, emit, load_problem, market_config
     from marsmarket.experiments.compare import compare
 
+    check_output(args.plot, "--plot")
     problem = load_problem(args)
     result = compare(
         problem,

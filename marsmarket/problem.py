@@ -215,11 +215,20 @@ class Problem:
         dist = np.sqrt(((txy[:, None, :] - txy[None, :, :]) ** 2).sum(axis=2))
         start = np.sqrt(((rxy[:, None, :] - txy[None, :, :]) ** 2).sum(axis=2))
         capable = np.array([[r.can_do(t) for t in tasks] for r in rovers], dtype=bool).reshape(len(rovers), len(tasks))
+        speeds = np.array([r.speed for r in rovers], dtype=float)
+        with np.errstate(over="ignore", divide="ignore"):
+            longest = max(float(dist.max(initial=0.0)), float(start.max(initial=0.0)))
+            slow = np.flatnonzero(~np.isfinite(longest / speeds) | (longest / speeds > 1e15))
+        if slow.size:
+            k = int(slow[0])
+            raise InputError(
+                f"too small ({speeds[k]:g} m/s): travel times overflow on this field", field=f"rovers[{k}].speed"
+            )
         set_(self, "task_xy", _readonly(txy))
         set_(self, "rover_xy", _readonly(rxy))
         set_(self, "dist", _readonly(dist))
         set_(self, "start_dist", _readonly(start))
-        set_(self, "speeds", _readonly(np.array([r.speed for r in rovers], dtype=float)))
+        set_(self, "speeds", _readonly(speeds))
         set_(self, "durations", _readonly(np.array([t.duration for t in tasks], dtype=float)))
         set_(self, "capable", _readonly(capable))
 

@@ -98,3 +98,27 @@ def test_console_script_runs() -> None:
         [sys.executable, "-m", "marsmarket.cli", "run", "--mapa", "x"], capture_output=True, text=True
     )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
+
+
+def test_abbreviated_options_are_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    """Abbreviations such as --jso are not silently taken for --json."""
+    code, _out, err = _run(capsys, "run", "--jso")
+    assert code == 2 and "--jso" in err
+
+
+def test_unwritable_outputs_are_refused_before_any_work(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """A bad --plot path exits 2 and leaves no plan file behind."""
+    plan = tmp_path / "plan.json"
+    code, _out, err = _run(capsys, "run", "--rocks", "4", "-o", str(plan), "--plot", str(tmp_path / "no" / "x.png"))
+    assert code == 2 and "--plot" in err and not plan.exists()
+
+
+def test_run_stopped_by_the_round_cap_reports_what_is_left() -> None:
+    """A run stopped by the round cap is not quiescent and lists what the OpTrader still holds."""
+    import math as _m
+
+    from marsmarket.market import MarketConfig, run_market
+    from marsmarket.scenarios import mars
+
+    res = run_market(mars(0, rocks=20, rovers=2), "otnorm", 1, config=MarketConfig(max_rounds=3))
+    assert not res.quiescent and len(res.unallocated) > 0 and not _m.isnan(res.cost())

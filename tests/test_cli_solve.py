@@ -62,3 +62,26 @@ def test_bad_tsplib_file_exits_2(capsys: pytest.CaptureFixture[str], tmp_path: P
     )
     assert main(["solve", str(f)]) == 2
     assert "EDGE_WEIGHT_TYPE" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [["solve", "--time-limit", "0"], ["compare", "--routing-seconds", "-1"]])
+def test_non_positive_time_limits_exit_2(capsys: pytest.CaptureFixture[str], argv: list[str]) -> None:
+    """Time limits must be positive: 0 or negative exit 2 with one line."""
+    assert main([*argv, "--rocks", "3"]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_compare_on_an_infeasible_scenario_reports_rows(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """compare on a scenario with a task nobody can do gives rows marked infeasible, not a crash."""
+    f = tmp_path / "s.json"
+    f.write_text(
+        json.dumps(
+            {
+                "rovers": [{"id": "r", "x": 0, "y": 0, "instruments": []}],
+                "tasks": [{"id": "a", "x": 1, "y": 1, "instrument": "drill"}, {"id": "b", "x": 2, "y": 2}],
+            }
+        )
+    )
+    code, d = _run(capsys, "compare", str(f), "--routing-seconds", "0.2", "--json")
+    rows = {r["method"]: r for r in d["rows"]}
+    assert code == 0 and rows["ssi"]["status"] == "infeasible" and rows["exact"]["status"] == "infeasible"

@@ -149,3 +149,24 @@ def test_fuzzed_bytes_never_crash(data: bytes) -> None:
                     loader(f)
                 except InputError as exc:
                     assert "\n" not in str(exc)
+
+
+def test_duplicate_json_keys_are_refused(tmp_path: Path) -> None:
+    """A JSON plan that repeats a key is bad input, not silently half-read."""
+    f = tmp_path / "p.json"
+    f.write_text('{"routes": {"r1": ["a"], "r1": ["b"]}}')
+    with pytest.raises(InputError, match="duplicate key"):
+        load_plan(f)
+
+
+def test_written_files_get_the_usual_mode(tmp_path: Path) -> None:
+    """Scenario files are written with the umask's mode, not mkstemp's 0600."""
+    import os
+
+    old = os.umask(0o022)
+    try:
+        f = tmp_path / "s.toml"
+        save_scenario(mars(0, rocks=2, rovers=1), f)
+        assert f.stat().st_mode & 0o777 == 0o644
+    finally:
+        os.umask(old)

@@ -80,3 +80,10 @@ def test_problem_is_frozen() -> None:
     p = _p()
     with pytest.raises(AttributeError):
         p.name = "x"  # type: ignore[misc]
+
+
+def test_speed_too_small_for_the_field_is_bad_input() -> None:
+    """A speed so small that travel times overflow is refused, naming the rover."""
+    with pytest.raises(InputError) as info:
+        Problem((Rover("r", 0, 0), Rover("q", 0, 0, speed=1e-300)), (Task("t", 100, 0),))
+    assert info.value.field == "rovers[1].speed"

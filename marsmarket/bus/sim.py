@@ -218,6 +218,9 @@ class SimBus:
         seq = next(self._seq)
         env = Envelope(seq, sender, recipient, message, self.sim.now, self._when())
         self.observer.on_send(env)
+        if sender in self._down:
+            self.observer.on_drop(env, "down")
+            return
         if f.loss > 0 and float(self._rng.random()) < f.loss:
             self.lost += 1
             self.observer.on_drop(env, "loss")

@@ -21,7 +21,7 @@ from marsmarket.market.session import run_market
 from marsmarket.plan import Plan
 from marsmarket.problem import Problem
 
-__all__ = ["CompareRow", "Comparison", "compare"]
+__all__ = ["CompareRow", "Comparison", "compare", "relative_gap"]
 
 
 @dataclass(frozen=True)
@@ -78,9 +78,12 @@ class Comparison:
         return self.table()
 
 
-def _gap(cost: float | None, ref: float | None) -> float | None:
-    if cost is None or ref is None or not math.isfinite(ref) or ref <= 0:
+def relative_gap(cost: float | None, ref: float | None) -> float | None:
+    """cost / ref - 1; 0 when both are 0 (nothing to do), None when undefined."""
+    if cost is None or ref is None or not math.isfinite(ref):
         return None
+    if ref <= 0:
+        return 0.0 if cost <= 1e-12 else None
     return cost / ref - 1.0
 
 
@@ -110,10 +113,20 @@ def compare(
         timed.append(
             (f"market-{mode.value}", res.cost(), res.wall_time, "quiescent" if res.quiescent else "stopped", res.plan)
         )
-    ssi = solvers.solve_ssi(problem)
-    timed.append(("ssi", ssi.cost, ssi.runtime, "feasible", ssi.plan))
-    routing = solvers.solve_routing(problem, time_limit=routing_seconds)
-    timed.append(("routing", routing.cost, routing.runtime, "feasible", routing.plan))
+    from marsmarket.errors import InfeasibleError
+
+    for name, run in (
+        ("ssi", lambda: solvers.solve_ssi(problem)),
+        ("routing", lambda: solvers.solve_routing(problem, time_limit=routing_seconds)),
+    ):
+        t0 = time.perf_counter()
+        try:
+            peer = run()
+            timed.append((name, peer.cost, peer.runtime, "feasible", peer.plan))
+        except InfeasibleError:
+            timed.append((name, None, time.perf_counter() - t0, "infeasible", None))
+        except RuntimeError:  # no plan within the budget
+            timed.append((name, None, time.perf_counter() - t0, "no plan", None))
     t0 = time.perf_counter()
     exact = solvers.solve_exact(problem, objective="minsum", time_limit=exact_seconds)
     exact_time = time.perf_counter() - t0
@@ -125,5 +138,5 @@ def compare(
         ref, kind = exact.bound, "bound"
     else:
         ref, kind = None, "none"
-    rows = tuple(CompareRow(m, c, _gap(c, ref), t, s, plan) for m, c, t, s, plan in timed)
+    rows = tuple(CompareRow(m, c, relative_gap(c, ref), t, s, plan) for m, c, t, s, plan in timed)
     return Comparison(problem, rows, ref, kind, exact.status)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from marsmarket.errors import InputError
+from marsmarket.experiments.compare import relative_gap
 from marsmarket.market.modes import MODES, MarketConfig, Mode
 from marsmarket.market.session import run_market
 from marsmarket.scenarios import mars
@@ -152,7 +153,7 @@ def run_table1(
         if optima is not None:
             extra = {
                 "mean_optimum": statistics.fmean(optima),
-                "mean_gap": statistics.fmean(c / o - 1.0 for c, o in zip(costs, optima, strict=True)),
+                "mean_gap": statistics.fmean(relative_gap(c, o) or 0.0 for c, o in zip(costs, optima, strict=True)),
             }
         rows.append(
             Table1Row(
@@ -180,7 +181,9 @@ def _optima(seeds: range, rocks: int, rovers: int) -> list[float]:
     for s in seeds:
         res = solve_exact(mars(s, rocks=rocks, rovers=rovers), objective="minsum", time_limit=300.0)
         if res.status != "optimal" or res.objective is None:
-            raise RuntimeError(f"field mars({s}) not proven optimal ({res.status}); no gap reported")
+            raise InputError(
+                f"field mars({s}) not proven optimal in 300 s ({res.status}); no gap reported", field="--optimal"
+            )
         out.append(float(res.objective))
     return out
 

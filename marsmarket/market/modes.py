@@ -116,6 +116,6 @@ class MarketConfig:
             raise InputError(f"must be an integer >= 1, got {self.max_rounds!r}", field="max_rounds")
         if self.latency * 2 >= self.auction_seconds:
             raise InputError(
-                f"must be shorter than half an auction ({self.auction_seconds / 2:g} s), got {self.latency}",
-                field="latency",
+                f"must be more than twice the message latency ({2 * self.latency:g} s), got {self.auction_seconds:g}",
+                field="auction_seconds",
             )

@@ -58,6 +58,12 @@ class MarketResult:
         Simulated seconds from the first auction to quiescence.
     unassigned
         Tasks no rover can do (they stay with the OpTrader).
+    unallocated
+        Tasks a rover could do that the OpTrader still holds (only when the
+        run is not quiescent).
+    pending
+        Tasks whose award is still unacknowledged (only when the run is
+        blocked by a trader that is down).
     """
 
     problem: Problem = field(repr=False)
@@ -75,6 +81,8 @@ class MarketResult:
     quiescent: bool
     auction_time: float
     unassigned: tuple[str, ...]
+    unallocated: tuple[str, ...]
+    pending: tuple[str, ...]
     messages: Mapping[str, int]
     ledger_balanced: bool
     wall_time: float
@@ -106,6 +114,10 @@ class MarketResult:
         ]
         if self.unassigned:
             lines.append(f"  unassigned (no rover can do): {', '.join(self.unassigned)}")
+        if self.unallocated:
+            lines.append(f"  still with the OpTrader: {', '.join(self.unallocated)}")
+        if self.pending:
+            lines.append(f"  awards in flight (a trader is down): {', '.join(self.pending)}")
         for rover, seq in self.plan.routes.items():
             lines.append(f"  {rover}: {len(seq)} tasks, {c.routes[rover]:.1f} s")
         return "\n".join(lines)
@@ -135,6 +147,8 @@ class MarketResult:
             "quiescent": self.quiescent,
             "auction_time": self.auction_time,
             "unassigned": list(self.unassigned),
+            "unallocated": list(self.unallocated),
+            "pending": list(self.pending),
             "routes": {r: list(seq) for r, seq in self.plan.routes.items()},
             "messages": dict(self.messages),
             "ledger_balanced": self.ledger_balanced,

@@ -38,9 +38,13 @@ class _Bridge(BusObserver):
 
     def __init__(self, session: MarketSession) -> None:
         self.session = session
+        self._taken: set[str] = set()
 
     def on_deliver(self, env: Envelope) -> None:
-        if isinstance(env.message, Award) and env.copy == 0:
+        msg = env.message
+        # ownership changes when a buyer first takes an award, whichever copy arrives first
+        if isinstance(msg, Award) and msg.award not in self._taken:
+            self._taken.add(msg.award)
             self.session.note_ownership_change()
         self.session.monitor.on_message(self.session, env)
 
@@ -104,6 +108,12 @@ class MarketSession:
         self.config = config or MarketConfig()
         self.faults = faults or Faults()
         self.monitor = monitor or MarketMonitor()
+        slowest = self.faults.delay + self.config.latency * (1 + (10 if self.faults.reorder else 0))
+        if 2 * slowest >= self.config.auction_seconds:
+            raise InputError(
+                f"messages may take {slowest:g} s each way, too long for a {self.config.auction_seconds:g} s auction",
+                field="delay",
+            )
         self.sim = Simulation()
         self.bus = SimBus(self.sim, self.faults, self.config.latency, _Bridge(self))
         self.ledger = Ledger([OPTRADER, *names])
@@ -146,6 +156,7 @@ class MarketSession:
         self.turns = 0
         self.auctions = 0
         self.quiescent = False
+        self.blocked = False
         self.started_at = self.sim.now
         self._turn_iter = self._turns()
 
@@ -251,11 +262,16 @@ class MarketSession:
         A turn whose trader is down or has nothing to sell holds no auction
         and takes no time.  Quiescence is checked before the turn.
         """
-        if self.quiescent:
+        if self.quiescent or self.blocked:
             return False
         if self._quiescent():
             self._settle()
             if self._quiescent():
+                if self.in_flight():
+                    # only awards to or from a trader that is down are left: nothing can
+                    # move until it is revived, and the run is not quiescent
+                    self.blocked = True
+                    return False
                 self.quiescent = True
                 return False
         trader = next(self._turn_iter)
@@ -280,6 +296,7 @@ class MarketSession:
         trader = self.traders[name]
         if trader.alive:
             return
+        self.blocked = False
         trader.alive = True
         self.bus.set_down(name, False)
         trader.resume()
@@ -313,6 +330,8 @@ class MarketSession:
             quiescent=self.quiescent,
             auction_time=float(self.sim.now - self.started_at),
             unassigned=self.op.unassignable,
+            unallocated=self.op.offerable(),
+            pending=tuple(a.task for a in self.in_flight()),
             messages=self.bus.stats(),
             ledger_balanced=self.ledger.balanced(),
             wall_time=wall_time,

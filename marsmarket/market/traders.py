@@ -77,6 +77,7 @@ class Trader:
         self.auction: AuctionRecord | None = None
         self.alive = True
         self._award_seq = 0
+        self._stopped: set[str] = set()  # awards whose resend chain stopped while down
         bus.register(name, self.receive)
 
     # ------------------------------------------------------------ messages
@@ -133,14 +134,18 @@ class Trader:
 
     def _resend(self, award_id: str) -> None:
         award = self.outbox.get(award_id)
-        if award is None or not self.alive:
-            return  # acknowledged, or this trader is down (resume() restarts it)
+        if award is None:
+            return  # acknowledged
+        if not self.alive:
+            self._stopped.add(award_id)  # resume() restarts this chain
+            return
         self.bus.send(self.name, award.buyer, award)
         self.sim.call_later(self.ack_timeout, lambda: self._resend(award_id))
 
     def resume(self) -> None:
         """After a restart: resend every unacknowledged award."""
-        for award_id in list(self.outbox):
+        for award_id in sorted(self._stopped):
+            self._stopped.discard(award_id)
             self._resend(award_id)
 
 

@@ -138,5 +138,39 @@ def test_bad_options_are_input_errors() -> None:
         MarketSession(p, "otnorm", 1, seed=-1)
     with pytest.raises(InputError, match="reserved"):
         MarketSession(Problem((Rover(OPTRADER, 0, 0),), ()), "otnorm", 1)
-    with pytest.raises(InputError, match="latency"):
+    with pytest.raises(InputError, match="auction_seconds"):
         MarketConfig(latency=5.0)
+
+
+def test_award_to_a_dead_rover_blocks_quiescence() -> None:
+    """With an award stuck in flight to a killed rover the run is not quiescent and names the task; revival finishes it."""
+    p = mars(0, rocks=3, rovers=2)
+    s = MarketSession(p, "otrand", 1, seed=0)
+    s.kill("r1")
+    res = s.run()
+    if res.pending:  # the random awards picked the dead rover at least once
+        assert not res.quiescent
+        s.revive("r1")
+        res = s.run()
+    assert res.quiescent and not res.pending and _all_once(p, res)
+
+
+def test_revive_does_not_multiply_resends() -> None:
+    """Killing and reviving a seller repeatedly keeps a single resend chain per unacknowledged award."""
+    p = mars(1, rocks=4, rovers=2)
+    s = MarketSession(p, "nrta", 1, seed=1)
+    s.kill("r1")
+    s.step()  # the OpTrader awards to somebody; r1 is down, so an award to it stays in flight
+    for _ in range(5):
+        s.revive("r1")
+        s.kill("r1")
+    sent = s.bus.sent
+    s.sim.run_until(s.sim.now + 10 * s.config.ack_timeout)
+    per_award = max(1, len(s.in_flight()))
+    assert s.bus.sent - sent <= 11 * per_award
+
+
+def test_delay_longer_than_an_auction_is_bad_input() -> None:
+    """A message delay that cannot fit in an auction is refused as an impossible option."""
+    with pytest.raises(InputError, match="delay"):
+        MarketSession(mars(0, rocks=3, rovers=2), "otnorm", 1, faults=Faults(delay=10.0))

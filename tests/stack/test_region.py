@@ -51,10 +51,10 @@ def test_json_region_files_are_accepted(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("text", "field"),
     [
-        ('polygon = [[0, 0], [1, 1]]', "polygon"),
-        ('polygon = [[0, 0], [1, 1], [2, 2]]', "polygon"),
+        ("polygon = [[0, 0], [1, 1]]", "polygon"),
+        ("polygon = [[0, 0], [1, 1], [2, 2]]", "polygon"),
         ('polygon = [[0, 0], [1, 0], [0, 1]]\n[[rocks]]\nx = "a"\ny = 1', "rocks[0].x"),
-        ('polygon = [[0, 0], [1, 0], [0, 1]]\ncolour = 3', "colour"),
+        ("polygon = [[0, 0], [1, 0], [0, 1]]\ncolour = 3", "colour"),
         ("polygon = [[0, 0], [1, 0], [0, 1]", None),
     ],
 )
