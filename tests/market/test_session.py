@@ -143,7 +143,7 @@ def test_bad_options_are_input_errors() -> None:
 
 
 def test_award_to_a_dead_rover_blocks_quiescence() -> None:
-    """With an award stuck in flight to a killed rover the run is not quiescent and names the task; revival finishes it."""
+    """An award stuck in flight to a killed rover blocks quiescence and names the task; revival finishes it."""
     p = mars(0, rocks=3, rovers=2)
     s = MarketSession(p, "otrand", 1, seed=0)
     s.kill("r1")
