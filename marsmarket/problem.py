@@ -30,6 +30,8 @@ def _check_id(value: object, field_name: str) -> str:
         raise InputError(f"must be a non-empty string, got {value!r}", field=field_name)
     if len(value) > 256:
         raise InputError("must be at most 256 characters", field=field_name)
+    if not value.isprintable() or value != value.strip():
+        raise InputError(f"must be printable, without surrounding spaces, got {value!r}", field=field_name)
     return value
 
 

@@ -87,3 +87,10 @@ def test_speed_too_small_for_the_field_is_bad_input() -> None:
     with pytest.raises(InputError) as info:
         Problem((Rover("r", 0, 0), Rover("q", 0, 0, speed=1e-300)), (Task("t", 100, 0),))
     assert info.value.field == "rovers[1].speed"
+
+
+def test_ids_must_be_printable_and_trimmed() -> None:
+    """Ids with line breaks or surrounding spaces are refused (they would break one-line messages)."""
+    for bad in ("r\n1", " r1", "r1 ", "a\tb"):
+        with pytest.raises(InputError, match="printable"):
+            Rover(bad, 0, 0)
