@@ -147,6 +147,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         check_output(path, option)
     problem, mission = mission_setup(args, load_problem(args))
     faults = Faults(loss=args.loss, duplicate=args.duplicate, delay=args.delay, reorder=args.reorder, seed=args.seed)
+    from marsmarket.market.modes import MarketConfig
+
+    slowest = args.delay + MarketConfig().latency * (11 if args.reorder else 1)
+    if 2 * slowest >= args.auction_seconds:  # bids could never arrive before the auction closes
+        raise InputError(
+            f"messages may take {slowest:g} s each way, too long for a {args.auction_seconds:g} s auction",
+            field="--delay",
+        )
     monitor = None
     if args.verify:
         from marsmarket.cli_verify import invariant_monitor

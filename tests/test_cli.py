@@ -65,6 +65,7 @@ def test_scenario_then_run(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
         (["run", "--loss", "1.5"], "loss"),
         (["run", "--epsilon", "-1"], "epsilon"),
         (["run", "--epsilon", "nan"], "epsilon"),
+        (["run", "--delay", "10"], "--delay"),
         (["table1", "--trials", "0"], "--trials"),
         (["frobnicate"], "invalid choice"),
     ],

@@ -108,12 +108,6 @@ class MarketSession:
         self.config = config or MarketConfig()
         self.faults = faults or Faults()
         self.monitor = monitor or MarketMonitor()
-        slowest = self.faults.delay + self.config.latency * (1 + (10 if self.faults.reorder else 0))
-        if 2 * slowest >= self.config.auction_seconds:
-            raise InputError(
-                f"messages may take {slowest:g} s each way, too long for a {self.config.auction_seconds:g} s auction",
-                field="delay",
-            )
         self.sim = Simulation()
         self.bus = SimBus(self.sim, self.faults, self.config.latency, _Bridge(self))
         self.ledger = Ledger([OPTRADER, *names])

@@ -168,9 +168,3 @@ def test_revive_does_not_multiply_resends() -> None:
     s.sim.run_until(s.sim.now + 10 * s.config.ack_timeout)
     per_award = max(1, len(s.in_flight()))
     assert s.bus.sent - sent <= 11 * per_award
-
-
-def test_delay_longer_than_an_auction_is_bad_input() -> None:
-    """A message delay that cannot fit in an auction is refused as an impossible option."""
-    with pytest.raises(InputError, match="delay"):
-        MarketSession(mars(0, rocks=3, rovers=2), "otnorm", 1, faults=Faults(delay=10.0))
