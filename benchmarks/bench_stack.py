@@ -71,16 +71,21 @@ def regions(seeds: range) -> None:
         for mode, reg in both:
             req = decompose_region(p, reg)
             _, rep = plan_and_execute(req.problem, seed=s, options=region_options(req))
-            print(f"{s:4d}  {mode:6}  {req.problem.n_tasks:5d}  {len(req.hidden):6d}  {len(rep.discovered):10d}"
-                  f"  {len(set(_done(rep))):4d}  {rep.all_done()!s:8}  {rep.execution_time:6.1f}")
+            print(
+                f"{s:4d}  {mode:6}  {req.problem.n_tasks:5d}  {len(req.hidden):6d}  {len(rep.discovered):10d}"
+                f"  {len(set(_done(rep))):4d}  {rep.all_done()!s:8}  {rep.execution_time:6.1f}"
+            )
 
 
 def speed(repeats: int) -> None:
     print("== speed: seed 0, 6 rovers, 50 rocks, 10 Hz control loop (execution only)")
     p = mars(0)
     res = MarketSession(p).run()
-    for label, opts in (("nominal", MissionOptions()), ("obstacles 10", MissionOptions(obstacles=10)),
-                        ("kill r1@100", MissionOptions(kill=(("r1", 100.0),)))):
+    for label, opts in (
+        ("nominal", MissionOptions()),
+        ("obstacles 10", MissionOptions(obstacles=10)),
+        ("kill r1@100", MissionOptions(kill=(("r1", 100.0),))),
+    ):
         walls, sims = [], []
         for _ in range(repeats):
             t = time.perf_counter()

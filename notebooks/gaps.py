@@ -116,7 +116,11 @@ for radius in RADII:
     g = [gap(s, ROCKS, ROVERS, "otnorm", 1, radius) for s in SEEDS]
     used_opt = [sum(1 for r in optimum(s, ROCKS, ROVERS, radius)[1].routes.values() if r) for s in SEEDS]
     used_mkt = [
-        sum(1 for r in run_market(mars(s, ROCKS, ROVERS, cluster_radius=radius), "otnorm", 1, seed=s).plan.routes.values() if r)
+        sum(
+            1
+            for r in run_market(mars(s, ROCKS, ROVERS, cluster_radius=radius), "otnorm", 1, seed=s).plan.routes.values()
+            if r
+        )
         for s in SEEDS
     ]
     print(
@@ -128,8 +132,10 @@ for radius in RADII:
 # ## The worst case, drawn: market routes over the optimal ones
 
 # %%
-worst = max(((s, mode.value, mapa) for s in SEEDS for mode in MODES for mapa in (1, 3, 6)),
-            key=lambda c: gap(c[0], ROCKS, ROVERS, c[1], c[2]))
+worst = max(
+    ((s, mode.value, mapa) for s in SEEDS for mode in MODES for mapa in (1, 3, 6)),
+    key=lambda c: gap(c[0], ROCKS, ROVERS, c[1], c[2]),
+)
 s, mode, mapa = worst
 p = mars(s, ROCKS, ROVERS)
 market = run_market(p, mode, mapa, seed=s)

@@ -22,11 +22,12 @@ fault:
 * at the end: with nothing pending the ledger balances, a quiescent run has
   sold every offerable task and its plan is valid.
 
-Rules that only hold without faults (a lost bid can empty an auction, a late
-award changes a route after its owner bid) are checked only on undisturbed
-runs (no faults, no drops, no trader down): every award is acknowledged
-before the next auction closes, every trade lowers the real travel time by
-more than epsilon, quiescence within
+Every accepted trade lowers the real travel time by more than epsilon, with
+or without faults (a buyer whose route changed since it bid re-prices the
+award and refuses it when it became too dear).  Rules that only hold
+without faults (a lost bid can empty an auction) are checked only on
+undisturbed runs (no faults, no drops, no trader down): every award is
+acknowledged before the next auction closes, quiescence within
 :func:`verify.quiescence.quiescence_bound`, and with NRTA exactly
 ``ceil(tasks / MAPA)`` auctions when MAPA is at most the number of rovers and
 every rover can do every task.
@@ -183,15 +184,16 @@ class MarketInvariants(MarketMonitor):
         total = parts[0] + parts[1]
         eps = session.config.epsilon
         if total >= -eps + _tol(eps):
+            # buyers re-price awards on their current route and refuse what became
+            # too dear, so this holds under message faults too
             self.stats["trades_not_lowering_travel"] += 1
-            if not self.disturbed:
-                self._report(
-                    "trade_gain",
-                    f"trade {award.award} of {award.task!r} changed the real travel time by {total:.9g} s "
-                    f"(must drop by more than epsilon {eps:g})",
-                    task=award.task,
-                    rover=award.buyer,
-                )
+            self._report(
+                "trade_gain",
+                f"trade {award.award} of {award.task!r} changed the real travel time by {total:.9g} s "
+                f"(must drop by more than epsilon {eps:g})",
+                task=award.task,
+                rover=award.buyer,
+            )
 
     # --------------------------------------------------------------- hooks
     def on_message(self, session: MarketSession, env: Envelope) -> None:

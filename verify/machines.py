@@ -28,7 +28,7 @@ from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, ru
 
 from marsmarket.bus.sim import Envelope, Faults
 from marsmarket.market import MarketConfig, MarketSession, Mode
-from marsmarket.market.messages import Award
+from marsmarket.market.messages import Award, AwardReject
 from marsmarket.market.traders import OPTRADER, AuctionRecord
 from marsmarket.problem import Problem
 from marsmarket.scheduling.scheduler import SchedulerSpec
@@ -56,13 +56,15 @@ class OwnershipModel(MarketInvariants):
 
     The model knows only the protocol's rules: an auction's award moves its
     task from the seller into flight; the first delivered copy of an award
-    id moves it to the buyer; later copies change nothing.
+    id moves it to the buyer, unless the buyer refuses it; the first copy of
+    a refusal moves it back to the seller; later copies change nothing.
     """
 
     def __init__(self) -> None:
         super().__init__(strict=True)
         self.owner: dict[str, str] = {}
         self.taken: set[str] = set()
+        self.returned: set[str] = set()
 
     def start(self, session: _Session) -> None:
         """Initial ownership: what each trader holds before the first turn."""
@@ -81,7 +83,14 @@ class OwnershipModel(MarketInvariants):
         if isinstance(msg, Award) and msg.award not in self.taken:
             assert self.owner.get(msg.task) == f"award {msg.award}", f"award {msg.award} of a task not in flight"
             self.taken.add(msg.award)
-            self.owner[msg.task] = msg.buyer
+            buyer = session.traders.get(msg.buyer)
+            if msg.award not in getattr(buyer, "rejected_awards", ()):
+                self.owner[msg.task] = msg.buyer
+            # a refused award stays in flight until the refusal reaches the seller
+        elif isinstance(msg, AwardReject) and msg.award not in self.returned:
+            assert self.owner.get(msg.task) == f"award {msg.award}", f"refusal {msg.award} of a task not in flight"
+            self.returned.add(msg.award)
+            self.owner[msg.task] = msg.seller
         super().on_message(session, env)
 
     def actual(self, session: _Session) -> dict[str, str]:

@@ -2,7 +2,7 @@
 
 from marsmarket.market.clearing import clear_optrader, clear_random, clear_robotrader
 from marsmarket.market.ledger import Account, Ledger
-from marsmarket.market.messages import Award, AwardAck, Bid, CallForBids, Message
+from marsmarket.market.messages import Award, AwardAck, AwardReject, Bid, CallForBids, Message
 from marsmarket.market.modes import MODES, MarketConfig, Mode
 from marsmarket.market.result import MarketMonitor, MarketResult
 from marsmarket.market.session import MarketSession, run_market
@@ -15,6 +15,7 @@ __all__ = [
     "AuctionRecord",
     "Award",
     "AwardAck",
+    "AwardReject",
     "Bid",
     "CallForBids",
     "Ledger",

@@ -30,8 +30,10 @@ class Bid:
 class Award:
     """The seller hands ``task`` to ``buyer`` for ``price``.
 
-    Ownership moves when the buyer receives it; the seller keeps it in its
-    outbox and resends it until the buyer's :class:`AwardAck` arrives.
+    Ownership moves when the buyer takes it; the seller keeps it in its
+    outbox and resends it until the buyer's :class:`AwardAck` (or
+    :class:`AwardReject`) arrives.  A ``mandatory`` award (OTrand's random
+    assignment) cannot be refused.
     """
 
     award: str
@@ -40,6 +42,7 @@ class Award:
     buyer: str
     task: str
     price: float
+    mandatory: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,4 +55,16 @@ class AwardAck:
     task: str
 
 
-Message = CallForBids | Bid | Award | AwardAck
+@dataclass(frozen=True, slots=True)
+class AwardReject:
+    """The buyer refuses award ``award``: its route changed since it bid (a late
+    award reached it first) and the task would now cost it more than the
+    price.  The task goes back to the seller, who refunds itself."""
+
+    award: str
+    buyer: str
+    seller: str
+    task: str
+
+
+Message = CallForBids | Bid | Award | AwardAck | AwardReject

@@ -51,7 +51,9 @@ class MarketResult:
     auctions
         Auctions held (turns of a trader that had something to sell).
     awards
-        Awards made: ``op_awards`` by the OpTrader, ``trades`` between rovers.
+        Awards made: ``op_awards`` by the OpTrader, ``trades`` between rovers;
+        ``rejected`` of them were refused by a buyer whose route had changed
+        since it bid (only under message faults).
     quiescent
         Whether quiescence was reached (False only if the round cap hit).
     auction_time
@@ -77,6 +79,7 @@ class MarketResult:
     awards: int
     op_awards: int
     trades: int
+    rejected: int
     rounds: int
     quiescent: bool
     auction_time: float
@@ -143,6 +146,7 @@ class MarketResult:
             "awards": self.awards,
             "op_awards": self.op_awards,
             "trades": self.trades,
+            "rejected": self.rejected,
             "rounds": self.rounds,
             "quiescent": self.quiescent,
             "auction_time": self.auction_time,

@@ -21,7 +21,7 @@ import numpy as np
 from marsmarket.bus.sim import BusObserver, Envelope, Faults, SimBus, Simulation
 from marsmarket.errors import InputError
 from marsmarket.market.ledger import Ledger
-from marsmarket.market.messages import Award
+from marsmarket.market.messages import Award, AwardReject
 from marsmarket.market.modes import MarketConfig, Mode
 from marsmarket.market.result import MarketMonitor, MarketResult
 from marsmarket.market.traders import OPTRADER, AuctionRecord, OpTrader, RoboTrader, Trader
@@ -38,14 +38,17 @@ class _Bridge(BusObserver):
 
     def __init__(self, session: MarketSession) -> None:
         self.session = session
-        self._taken: set[str] = set()
+        self._taken: set[tuple[str, str]] = set()
 
     def on_deliver(self, env: Envelope) -> None:
         msg = env.message
-        # ownership changes when a buyer first takes an award, whichever copy arrives first
-        if isinstance(msg, Award) and msg.award not in self._taken:
-            self._taken.add(msg.award)
+        # ownership changes when a buyer first answers an award (whichever copy
+        # arrives first), and when a seller first hears of a refusal
+        if isinstance(msg, (Award, AwardReject)) and (type(msg).__name__, msg.award) not in self._taken:
+            self._taken.add((type(msg).__name__, msg.award))
             self.session.note_ownership_change()
+            if isinstance(msg, AwardReject):
+                self.session.rejected += 1
         self.session.monitor.on_message(self.session, env)
 
     def on_drop(self, env: Envelope, reason: str) -> None:
@@ -151,6 +154,7 @@ class MarketSession:
         self.auctions = 0
         self.quiescent = False
         self.blocked = False
+        self.rejected = 0
         self.started_at = self.sim.now
         self._turn_iter = self._turns()
 
@@ -215,6 +219,8 @@ class MarketSession:
             for r in robots:
                 yield r
                 if mode is Mode.OTAFTER and self.turns_since_change >= len(robots) and op.offerable():
+                    yield op
+                while mode is Mode.OTFIRST and op.offerable():  # a refused award came back
                     yield op
 
     def _quiescent(self) -> bool:
@@ -320,6 +326,7 @@ class MarketSession:
             awards=awards,
             op_awards=op_awards,
             trades=awards - op_awards,
+            rejected=self.rejected,
             rounds=self.rounds,
             quiescent=self.quiescent,
             auction_time=float(self.sim.now - self.started_at),

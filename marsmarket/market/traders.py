@@ -15,8 +15,17 @@ Ownership protocol (robust to loss, duplication, delay and reordering):
    id) is only acknowledged again.
 3. The seller resends the award every ``ack_timeout`` until the ack comes.
 
-A task is thus always held by exactly one trader or, between 1 and 2, in
-exactly one seller's outbox addressed to a buyer that does not yet hold it.
+Bids are priced on the bidder's route when the call arrives.  Under delay
+and reordering another award may reach the bidder first; so at step 2 the
+buyer re-prices the task on its current route and, if it would now cost more
+than the price minus epsilon, answers :class:`AwardReject` instead (and
+again to every copy).  The seller then takes the task back and refunds
+itself.  Every accepted trade therefore lowers the real total cost by more
+than epsilon, with or without faults, and the market cannot cycle.
+
+A task is thus always held by exactly one trader or, between clearing and
+the buyer's answer, in exactly one seller's outbox addressed to a buyer that
+does not hold it (after a refusal, until the seller has it back).
 """
 
 from __future__ import annotations
@@ -29,7 +38,7 @@ import numpy as np
 from marsmarket.bus.sim import Envelope, SimBus, Simulation
 from marsmarket.market.clearing import clear_optrader, clear_random, clear_robotrader
 from marsmarket.market.ledger import Account
-from marsmarket.market.messages import Award, AwardAck, Bid, CallForBids
+from marsmarket.market.messages import Award, AwardAck, AwardReject, Bid, CallForBids
 from marsmarket.problem import Problem
 from marsmarket.scheduling.scheduler import Scheduler
 
@@ -90,6 +99,8 @@ class Trader:
             self.outbox.pop(msg.award, None)
         elif isinstance(msg, Award):
             self.on_award(msg)
+        elif isinstance(msg, AwardReject):
+            self.on_reject(msg)
         elif isinstance(msg, CallForBids):
             self.on_call(msg)
         else:
@@ -108,6 +119,18 @@ class Trader:
     def on_award(self, award: Award) -> None:
         """An award arrived (only RoboTraders buy)."""
 
+    def on_reject(self, reject: AwardReject) -> None:
+        """The buyer refused an award: take the task back and refund the price."""
+        award = self.outbox.pop(reject.award, None)
+        if award is None:
+            return  # a repeated refusal
+        self.account.credit(award.award, award.task, award.buyer, award.price)
+        self.take_back(award.task)
+
+    def take_back(self, task: str) -> None:
+        """Hold ``task`` again after its award was refused."""
+        raise NotImplementedError
+
     # ------------------------------------------------------------ auctions
     def holdings(self) -> tuple[str, ...]:
         """Ids of the tasks this trader holds now."""
@@ -122,9 +145,9 @@ class Trader:
                 self.bus.send(self.name, peer, call)
         return rec
 
-    def _send_award(self, rec: AuctionRecord, buyer: str, task: str, price: float) -> Award:
+    def _send_award(self, rec: AuctionRecord, buyer: str, task: str, price: float, mandatory: bool = False) -> Award:
         self._award_seq += 1
-        award = Award(f"{self.name}#{self._award_seq}", rec.auction, self.name, buyer, task, float(price))
+        award = Award(f"{self.name}#{self._award_seq}", rec.auction, self.name, buyer, task, float(price), mandatory)
         self.account.debit(award.award, task, buyer, price)
         self.outbox[award.award] = award
         rec.awards.append(award)
@@ -171,10 +194,14 @@ class RoboTrader(Trader):
         self.problem = problem
         self.scheduler = scheduler
         self.epsilon = float(epsilon)
+        self.rejected_awards: set[str] = set()
 
     def holdings(self) -> tuple[str, ...]:
         tasks = self.problem.tasks
         return tuple(tasks[i].id for i in self.scheduler.route)
+
+    def take_back(self, task: str) -> None:
+        self.scheduler.add(self.problem.task_index[task])
 
     def on_call(self, call: CallForBids) -> None:
         """Bid cost + epsilon on every offered task this rover can do."""
@@ -191,12 +218,27 @@ class RoboTrader(Trader):
             self.bus.send(self.name, call.auctioneer, Bid(call.auction, self.name, prices))
 
     def on_award(self, award: Award) -> None:
-        """Take an awarded task (once per award id) and acknowledge it."""
+        """Take an awarded task (once per award id) and acknowledge it, or refuse it.
+
+        The task is re-priced on the current route: if a late award changed
+        the route since the bid and the task now costs more than the price
+        minus epsilon, the award is refused (unless it is mandatory).
+        """
         if award.buyer != self.name:
             return
+        if award.award in self.rejected_awards:
+            self.bus.send(self.name, award.seller, AwardReject(award.award, self.name, award.seller, award.task))
+            return
         if award.award not in self.seen_awards:
+            j = self.problem.task_index[award.task]
+            cost = float(self.scheduler.add_costs(np.array([j], dtype=np.intp))[0])
+            affordable = cost + self.epsilon <= award.price + 1e-9 * max(1.0, abs(award.price))
+            if not (award.mandatory and cost < np.inf) and not affordable:
+                self.rejected_awards.add(award.award)
+                self.bus.send(self.name, award.seller, AwardReject(award.award, self.name, award.seller, award.task))
+                return
             self.seen_awards.add(award.award)
-            self.scheduler.add(self.problem.task_index[award.task])
+            self.scheduler.add(j)
             self.account.credit(award.award, award.task, award.seller, award.price)
         self.bus.send(self.name, award.seller, AwardAck(award.award, self.name, award.seller, award.task))
 
@@ -256,6 +298,10 @@ class OpTrader(Trader):
     def holdings(self) -> tuple[str, ...]:
         return tuple(self._held)
 
+    def take_back(self, task: str) -> None:
+        index = self.problem.task_index
+        self._held = sorted([*self._held, task], key=index.__getitem__)
+
     def release(self, tasks: set[str]) -> None:
         """Forget tasks the rovers already hold at the start of a session."""
         self._held = [t for t in self._held if t not in tasks]
@@ -285,5 +331,5 @@ class OpTrader(Trader):
             choices = clear_optrader(rec.bids, rec.offered, self.mapa, self.problem.task_index)
         for buyer, task, price in choices:
             self._held.remove(task)
-            self._send_award(rec, buyer, task, price)
+            self._send_award(rec, buyer, task, price, mandatory=self.random_awards)
         return rec

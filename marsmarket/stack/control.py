@@ -282,13 +282,14 @@ class MissionControl:
             if barred:
                 have = set(base_instr) if rover.instruments is None else set(rover.instruments)
                 original = {t.id: t for t in (self.tasks[i] for i in barred)}
-                tokens = {
-                    f"{t}#ok" for t in barred if r not in barred[t] and rover.can_do(original[t])
-                }
+                tokens = {f"{t}#ok" for t in barred if r not in barred[t] and rover.can_do(original[t])}
                 instruments = frozenset(have | tokens)
             rovers.append(Rover(r, x, y, rover.speed, instruments))
         problem = Problem(
-            tuple(rovers), tuple(tasks), name=f"{self.problem.name}-replan", width=self.problem.width,
+            tuple(rovers),
+            tuple(tasks),
+            name=f"{self.problem.name}-replan",
+            width=self.problem.width,
             height=self.problem.height,
         )
         return problem, initial

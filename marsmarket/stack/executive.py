@@ -260,8 +260,10 @@ class Executive:
                     if node.state is NodeState.PENDING and self._ready(node):
                         self._start(node)
                         changed = True
-                    elif node.state is NodeState.RUNNING and node.children and all(
-                        c.state is NodeState.DONE for c in node.children
+                    elif (
+                        node.state is NodeState.RUNNING
+                        and node.children
+                        and all(c.state is NodeState.DONE for c in node.children)
                     ):
                         self._set(node, NodeState.DONE)
                         changed = True

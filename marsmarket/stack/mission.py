@@ -146,7 +146,11 @@ class _Mission:
     """Wiring and the control loop of one mission (private: use :func:`execute_mission`)."""
 
     def __init__(
-        self, problem: Problem, market: MarketResult, options: MissionOptions, seed: int,
+        self,
+        problem: Problem,
+        market: MarketResult,
+        options: MissionOptions,
+        seed: int,
         records: list[AuctionRecord] | None,
     ) -> None:
         options.check(problem)
@@ -172,25 +176,50 @@ class _Mission:
             b = RoverBehaviour(self.world, k, rover.speed, self.dt, options.hidden, options.sensor_range)
             pose = self._pose_fn(k)
             layer = PlanningLayer(
-                rover.id, self.sim, self.bus, self.tasks, market.plan.route(rover.id), options.survey,
-                options.heartbeat_period, options.retry, self.trace, pose,
+                rover.id,
+                self.sim,
+                self.bus,
+                self.tasks,
+                market.plan.route(rover.id),
+                options.survey,
+                options.heartbeat_period,
+                options.retry,
+                self.trace,
+                pose,
             )
             layer.executive = Executive(
-                rover.id, self.sim, b, pose, rover.speed, layer, self.bus, options.executive, self.trace,
-                seed=int(streams[2 + k].generate_state(1)[0]), clearance=self.world.clearance,
+                rover.id,
+                self.sim,
+                b,
+                pose,
+                rover.speed,
+                layer,
+                self.bus,
+                options.executive,
+                self.trace,
+                seed=int(streams[2 + k].generate_state(1)[0]),
+                clearance=self.world.clearance,
             )
             if b.rock_sensor is not None:
                 b.rock_sensor.sighting.subscribe(layer.on_sighting)
             self.behaviours.append(b)
             self.layers.append(layer)
         self.control = MissionControl(
-            problem, self.sim, self.bus, self.tasks, {r.id: market.plan.route(r.id) for r in problem.rovers},
-            {t.id: t for t in options.hidden}, options.market, options.replan_mode, options.replan_mapa,
-            int(streams[1].generate_state(1)[0]), options.heartbeat_timeout, options.heartbeat_period, self.trace,
+            problem,
+            self.sim,
+            self.bus,
+            self.tasks,
+            {r.id: market.plan.route(r.id) for r in problem.rovers},
+            {t.id: t for t in options.hidden},
+            options.market,
+            options.replan_mode,
+            options.replan_mapa,
+            int(streams[1].generate_state(1)[0]),
+            options.heartbeat_timeout,
+            options.heartbeat_period,
+            self.trace,
         )
-        self.paths: dict[str, list[tuple[float, float, float]]] = {
-            r.id: [(self.t0, r.x, r.y)] for r in problem.rovers
-        }
+        self.paths: dict[str, list[tuple[float, float, float]]] = {r.id: [(self.t0, r.x, r.y)] for r in problem.rovers}
         self.alive = [True] * problem.n_rovers
         self.deaths: list[str] = []
         self.finished = False

@@ -141,8 +141,16 @@ class PlanningLayer:
             return
         x, y = self._pose()
         hb = Heartbeat(
-            self.rover, self.sim.now, x, y, self.current, tuple(self.queue), tuple(self.done),
-            tuple(sorted(self.given_back.items())), tuple(self.sensed), self.version,
+            self.rover,
+            self.sim.now,
+            x,
+            y,
+            self.current,
+            tuple(self.queue),
+            tuple(self.done),
+            tuple(sorted(self.given_back.items())),
+            tuple(self.sensed),
+            self.version,
         )
         self.bus.send(self.rover, CONTROL, hb)
         self.sim.call_later(self.period, self._heartbeat)

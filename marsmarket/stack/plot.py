@@ -52,7 +52,8 @@ def plot_mission(report: MissionReport, plan: Plan, axes: Any = None) -> Any:
     cost = plan.evaluate(p)
     _setup(left, report, f"planned: cost {cost.total:.1f} s, makespan {cost.makespan:.1f} s")
     _setup(
-        right, report,
+        right,
+        report,
         f"executed: cost {report.executed_cost:.1f} s, makespan {report.executed_makespan:.1f} s, "
         f"{len(report.reauctioned)} re-auctioned",
     )
@@ -61,8 +62,9 @@ def plot_mission(report: MissionReport, plan: Plan, axes: Any = None) -> Any:
     for k, rover in enumerate(p.rovers):
         colour = cmap(k % 10)
         seq = [xy[t] for t in plan.route(rover.id) if t in xy]
-        left.plot([rover.x] + [a for a, _ in seq], [rover.y] + [b for _, b in seq], "-", color=colour, lw=1.4,
-                  label=rover.id)
+        left.plot(
+            [rover.x] + [a for a, _ in seq], [rover.y] + [b for _, b in seq], "-", color=colour, lw=1.4, label=rover.id
+        )
         path = report.paths.get(rover.id, [])
         right.plot([x for _, x, _ in path], [y for _, _, y in path], "-", color=colour, lw=1.2, label=rover.id)
         for ax in (left, right):

@@ -108,9 +108,7 @@ def connect(out: OutPort[T], inp: InPort[T]) -> None:
 
 def _check_types(out: OutPort[Any], inp: InPort[Any]) -> None:
     if not issubclass(out.type, inp.type):
-        raise TypeError(
-            f"cannot connect {out.name} ({out.type.__name__}) to {inp.name} ({inp.type.__name__})"
-        )
+        raise TypeError(f"cannot connect {out.name} ({out.type.__name__}) to {inp.name} ({inp.type.__name__})")
 
 
 class Skill:

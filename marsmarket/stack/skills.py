@@ -212,7 +212,8 @@ class ObstacleAvoidance(Skill):
                 # rock touching it, a crater rim): contact physics keeps the body out of it
                 ring = ROVER_RADIUS + self.margin
                 near = [
-                    o for o in near
+                    o
+                    for o in near
                     if not (goal.exclude and o[3] == goal.exclude)
                     and math.hypot(o[0] - goal.x, o[1] - goal.y) >= o[2] + ring
                 ]

@@ -120,7 +120,13 @@ class Navigate(Action):
 
 
 def _free_on_circle(
-    ex: Executive, cx: float, cy: float, radius: float, px: float, py: float, exclude: str,
+    ex: Executive,
+    cx: float,
+    cy: float,
+    radius: float,
+    px: float,
+    py: float,
+    exclude: str,
     fallback: tuple[float, float],
 ) -> tuple[float, float]:
     points = [(cx + radius * math.cos(a * math.pi / 18), cy + radius * math.sin(a * math.pi / 18)) for a in range(36)]

@@ -64,15 +64,35 @@ class Trace(ExecutiveObserver, PlanningObserver, ControlObserver):
     def add_records(self, records: Iterable[AuctionRecord], offset: float = 0.0, session: int = 0) -> None:
         """Auction, bid and award events of market records."""
         for rec in records:
-            self.add(offset + rec.opened_at, "auction", session=session, auction=rec.auction,
-                     auctioneer=rec.auctioneer, offered=len(rec.offered))
+            self.add(
+                offset + rec.opened_at,
+                "auction",
+                session=session,
+                auction=rec.auction,
+                auctioneer=rec.auctioneer,
+                offered=len(rec.offered),
+            )
             for bidder in sorted(rec.bids):
                 bid = rec.bids[bidder]
-                self.add(offset + rec.closes_at, "bid", session=session, auction=rec.auction, bidder=bidder,
-                         tasks=len(bid.prices))
+                self.add(
+                    offset + rec.closes_at,
+                    "bid",
+                    session=session,
+                    auction=rec.auction,
+                    bidder=bidder,
+                    tasks=len(bid.prices),
+                )
             for a in rec.awards:
-                self.add(offset + rec.closes_at, "award", session=session, auction=rec.auction, seller=a.seller,
-                         buyer=a.buyer, task=a.task, price=_r(a.price))
+                self.add(
+                    offset + rec.closes_at,
+                    "award",
+                    session=session,
+                    auction=rec.auction,
+                    seller=a.seller,
+                    buyer=a.buyer,
+                    task=a.task,
+                    price=_r(a.price),
+                )
 
     # ------------------------------------------------------------ layers
     def on_state(self, rover: str, node: Node, t: float) -> None:

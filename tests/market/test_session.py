@@ -168,3 +168,20 @@ def test_revive_does_not_multiply_resends() -> None:
     s.sim.run_until(s.sim.now + 10 * s.config.ack_timeout)
     per_award = max(1, len(s.in_flight()))
     assert s.bus.sent - sent <= 11 * per_award
+
+
+def test_a_buyer_refuses_an_award_that_became_too_dear() -> None:
+    """An award priced below the buyer's current cost is refused and its task goes back to the seller, refunded."""
+    from marsmarket.market.messages import Award
+
+    p = mars(2, rocks=6, rovers=2)
+    s = MarketSession(p, "otnorm", 1, seed=2)
+    task = p.tasks[0].id
+    s.op._held.remove(task)  # the OpTrader sends it, as at a clearing, at a price below any real cost
+    award = Award("<optrader>#99", 1, s.op.name, "r1", task, 0.001)
+    s.op.outbox[award.award] = award
+    s.op.account.debit(award.award, task, "r1", award.price)
+    s.bus.send(s.op.name, "r1", award)
+    s.sim.run_until(1.0)
+    assert task not in s.traders["r1"].holdings() and task in s.op.holdings()
+    assert not s.op.outbox and s.ledger.balanced() and s.rejected == 1
