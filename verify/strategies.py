@@ -226,8 +226,8 @@ def broken_scenarios(draw: st.DrawFn) -> tuple[dict[str, Any], str, bool]:
         mutate, must = pool[name]
         try:
             d = mutate(d, None)
-        except (KeyError, IndexError, TypeError):
-            continue  # an earlier mutation removed what this one edits
+        except (KeyError, IndexError, TypeError, AttributeError):
+            continue  # an earlier mutation removed or retyped what this one edits
         names.append(name)
         fail = must  # a later mutation may undo an earlier one (e.g. delete the broken table)
     return d, "+".join(names), fail
