@@ -101,7 +101,8 @@ for rocks in ROCK_SIZES:
     row = []
     for rovers in ROVER_SIZES:
         row.append(statistics.fmean(gap(s, rocks, rovers, "otnorm", 1) for s in SEEDS))
-    print(f"{rocks:>3} rocks: " + "  ".join(f"{m} rovers {100 * g:5.2f}%" for m, g in zip(ROVER_SIZES, row)))
+    cells = [f"{m} rovers {100 * g:5.2f}%" for m, g in zip(ROVER_SIZES, row, strict=True)]
+    print(f"{rocks:>3} rocks: " + "  ".join(cells))
 
 # %% [markdown]
 # ## Gap by rover clustering (OTnorm, MAPA 1)
