@@ -107,10 +107,15 @@ for rocks in ROCK_SIZES:
 # %% [markdown]
 # ## Gap by rover clustering (OTnorm, MAPA 1)
 #
-# The paper starts every rover within 5 m of the centre.  With all rovers in
-# one spot the optimum leaves some idle and sends the others out in petals;
-# a single-task market rarely opens a new route once every rover's first
-# task is far away, so clustering is where the market's myopia shows.
+# The paper starts every rover within 5 m of the centre.  With clustered
+# starts the optimum sends more rovers out (in petals) than the market does:
+# once a route is long, handing its tail to an idle rover costs that rover the
+# whole trip out, more than the seller saves, so no single-task exchange is
+# profitable.  Spreading the rovers removes that difference in rovers used
+# but not the gap: at the paper's scale (`SCALE = "paper"`, 10 fields) we
+# measured 1.63% at radius 0, 1.61% at 5 m, 2.69% at 20 m and 1.89% at 50 m,
+# with market and optimum then using as many rovers; there the loss is in how
+# the tasks are split between routes that single-task trades cannot undo.
 
 # %%
 for radius in RADII:
