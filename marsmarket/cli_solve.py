@@ -67,19 +67,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
         from marsmarket.plotting import save_plan_figure
 
         save_plan_figure(problem, [(f"{res.method} ({res.status}): {res.objective:.1f} s", res.plan)], args.plot)
-    obj = {
-        "scenario": problem.name,
-        "status": res.status,
-        "objective": res.objective,
-        "sense": res.sense,
-        "bound": _finite(res.bound),
-        "gap": _finite(res.gap),
-        "routes": {} if res.plan is None else {r: list(s) for r, s in res.plan.routes.items()},
-        "runtime": res.runtime,
-        "method": res.method,
-        "backend": res.backend,
-        "message": res.message,
-    }
+    obj = {"scenario": problem.name, **res.to_json()}
+    obj["routes"] = {} if res.plan is None else {r: list(seq) for r, seq in res.plan.routes.items()}
+    del obj["plan"]
     emit(args, obj, f"{problem.describe()}\n{res.summary()}")
     return 0 if res.status in ("optimal", "feasible") else 1
 
