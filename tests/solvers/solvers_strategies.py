@@ -25,3 +25,11 @@ def problems(draw: st.DrawFn, max_tasks: int = 7, max_rovers: int = 3, hetero: b
         need = draw(st.sampled_from([None, *instruments])) if hetero else None
         tasks.append(Task(f"t{j}", draw(coord), draw(coord), draw(st.sampled_from([0.0, 5.0])), need))
     return Problem(tuple(rovers), tuple(tasks))
+
+
+def assert_valid_plan(problem: Problem, plan) -> None:  # type: ignore[no-untyped-def]
+    """Every task exactly once, each on a rover that can do it."""
+    idx = plan.to_indices(problem)
+    assert sorted(t for r in idx for t in r) == list(range(problem.n_tasks))
+    for k, route in enumerate(idx):
+        assert all(problem.capable[k, t] for t in route)

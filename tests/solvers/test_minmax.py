@@ -7,6 +7,7 @@ import math
 import pytest
 from hypothesis import HealthCheck, given, settings
 from solvers_brute import brute_force
+from solvers_strategies import assert_valid_plan as _valid
 from solvers_strategies import problems
 
 from marsmarket.problem import Problem, Rover, Task
@@ -17,13 +18,6 @@ from solvers.minmax import solve_subsets
 
 def _close(a: float, b: float, rel: float = 1e-6) -> bool:
     return math.isclose(a, b, rel_tol=rel, abs_tol=1e-6)
-
-
-def _valid(problem: Problem, plan) -> None:  # type: ignore[no-untyped-def]
-    idx = plan.to_indices(problem)
-    assert sorted(t for r in idx for t in r) == list(range(problem.n_tasks))
-    for k, route in enumerate(idx):
-        assert all(problem.capable[k, t] for t in route)
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -4,18 +4,12 @@ from __future__ import annotations
 
 import pytest
 from hypothesis import HealthCheck, given, settings
+from solvers_strategies import assert_valid_plan as _valid
 from solvers_strategies import problems
 
 from marsmarket.problem import Problem, Rover, Task
 from marsmarket.scenarios import mars
 from solvers import pyvrp_available, solve, solve_exact, solve_pyvrp, solve_routing, solve_ssi
-
-
-def _valid(problem: Problem, plan) -> None:  # type: ignore[no-untyped-def]
-    idx = plan.to_indices(problem)
-    assert sorted(t for r in idx for t in r) == list(range(problem.n_tasks))
-    for k, route in enumerate(idx):
-        assert all(problem.capable[k, t] for t in route)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
