@@ -38,15 +38,8 @@ class WallClock:
     scale
         Mission seconds per wall-clock second (> 0).
     max_sleep
-        Longest wait (wall seconds) between two wake-ups of the loop, so a
-        :attr:`guard` sees a frozen process within that much of its return.
-
-    Attributes
-    ----------
-    guard
-        Called with ``(now, wall seconds since the last wake-up)`` at every
-        wake-up, before any timer or posted work runs (a harness uses it to
-        notice that its process was stopped).
+        Longest wait (wall seconds) between two wake-ups of the loop (the
+        ``until`` condition of :meth:`run` is checked at every wake-up).
 
     Examples
     --------
@@ -66,7 +59,6 @@ class WallClock:
         self.epoch = time.time() if epoch is None else float(epoch)
         self.scale = float(scale)
         self.max_sleep = float(max_sleep)
-        self.guard: Callable[[float, float], None] | None = None
         self._heap: list[tuple[float, int, Callable[[], None]]] = []
         self._posted: deque[Callable[[], None]] = deque()
         self._seq = itertools.count()
@@ -132,7 +124,6 @@ class WallClock:
         """
         self._stop = False
         end = None if timeout is None else time.monotonic() + timeout
-        last = time.monotonic()
         while True:
             if until is not None and until():
                 return True
@@ -141,9 +132,6 @@ class WallClock:
             mono = time.monotonic()
             if end is not None and mono >= end:
                 return False
-            if self.guard is not None:
-                self.guard(self.now, mono - last)
-            last = mono
             callback = self._next()
             if callback is not None:
                 self.ran += 1

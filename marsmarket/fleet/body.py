@@ -74,7 +74,6 @@ class Body:
         self.path: list[tuple[float, float, float]] = []
         self._ticks = 0
         self._t0 = 0.0
-        self.stopped = False
 
     def place(self, x: float, y: float) -> None:
         """Put the rover at ``(x, y)`` (a restarted process: where its journal last saw it)."""
@@ -85,16 +84,7 @@ class Body:
         self._t0 = t0
         self.clock.call_at(t0, self._tick)
 
-    def stop(self) -> None:
-        """The rover is dead or fenced: it never moves again."""
-        self.stopped = True
-        self.world.stop(self.k)
-        if self.agent.executive is not None:
-            self.agent.executive.halt()
-
     def _tick(self) -> None:
-        if self.stopped:
-            return
         now = self.clock.now
         self.world.now = now
         if self.agent.alive:

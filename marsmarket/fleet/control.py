@@ -73,11 +73,10 @@ class Start:
 
 @dataclass(frozen=True, slots=True)
 class Ready:
-    """``agent`` has built its agent (``restored``: from its journal; ``fenced``: it stays out)."""
+    """``agent`` has built its agent (``restored``: from its journal)."""
 
     agent: str
     restored: bool = False
-    fenced: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,7 +91,6 @@ class Status:
     holdings: tuple[str, ...]
     current: str | None
     alive: bool
-    fenced: bool
 
 
 @dataclass(frozen=True, slots=True)

@@ -349,7 +349,7 @@ class _Fleet:
 
     def _deaths(self, result: dict[str, Any]) -> None:
         """A killed rover's death goes into the trace (a ``crash`` instead when a new process rejoined for it)."""
-        rejoined = {p["agent"] for p in result.get("processes", []) if p.get("restored") and not p.get("fenced")}
+        rejoined = {p["agent"] for p in result.get("processes", []) if p.get("restored")}
         trace = result.setdefault("trace", [])
         for f in self.applied:
             if f["fault"] == "kill":

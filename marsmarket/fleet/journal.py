@@ -9,11 +9,6 @@ protocol resends (awards and tokens are resent until acknowledged; a buyer
 takes a task once per award id).  The file is replaced by a rename (it is
 never half-written) and not flushed to disk: it survives the process, not
 the machine.
-
-The journal also keeps when the rover last sent a heartbeat, which tells a
-restarted process whether the team may already have declared it dead
-(:func:`may_be_dead`): then it stays out instead of holding tasks the
-OpTrader has sold again.
 """
 
 from __future__ import annotations
@@ -27,44 +22,20 @@ from marsmarket.bus.codec import CodecError, JsonCodec
 from marsmarket.io import read_input
 from marsmarket.output import write_output
 
-__all__ = ["Journal", "Record", "may_be_dead"]
+__all__ = ["Journal", "Record"]
 
-_VERSION = 1
+_VERSION = 2
 
 
 @dataclass(frozen=True)
 class Record:
-    """One journal entry: for which run, the trader's state, the body's pose, the last heartbeat."""
+    """One journal entry: for which run, the trader's state, the body's pose."""
 
     agent: str
     digest: str
     epoch: float
     state: dict[str, Any]
     pose: tuple[float, float] | None
-    heartbeat_at: float | None
-    fenced: bool = False
-
-
-def may_be_dead(record: Record, now: float, period: float, timeout: float) -> bool:
-    """Whether the team may have declared the rover dead by ``now`` (mission time).
-
-    The OpTrader declares a rover dead once it has heard nothing from it for
-    ``timeout`` s; its last heartbeat left at ``record.heartbeat_at``.  A
-    process that cannot send a heartbeat before ``timeout - period`` s have
-    passed since then (one period of margin for delivery and the
-    OpTrader's own check) must assume it was.
-
-    Examples
-    --------
-    >>> r = Record("r1", "d", 0.0, {}, None, heartbeat_at=10.0)
-    >>> may_be_dead(r, 12.0, 1.0, 5.0), may_be_dead(r, 14.5, 1.0, 5.0)
-    (False, True)
-    """
-    if record.fenced:
-        return True
-    if record.heartbeat_at is None:
-        return now > timeout - period  # it never reported; the OpTrader counts silence from the market's start
-    return now - record.heartbeat_at >= timeout - period
 
 
 class Journal:
@@ -77,9 +48,9 @@ class Journal:
     >>> j = Journal(os.path.join(tempfile.mkdtemp(), "r1.journal"), JsonCodec(WIRE_TYPES))
     >>> j.load() is None
     True
-    >>> j.write(Record("r1", "d", 5.0, {"route": ("rock-01",)}, (1.0, 2.0), 3.0))
+    >>> j.write(Record("r1", "d", 5.0, {"route": ("rock-01",)}, (1.0, 2.0)))
     True
-    >>> j.write(Record("r1", "d", 5.0, {"route": ("rock-01",)}, (1.0, 2.0), 3.0))  # unchanged: not rewritten
+    >>> j.write(Record("r1", "d", 5.0, {"route": ("rock-01",)}, (1.0, 2.0)))  # unchanged: not rewritten
     False
     >>> j.load().state["route"]
     ('rock-01',)
@@ -99,8 +70,6 @@ class Journal:
             "digest": record.digest,
             "epoch": record.epoch,
             "pose": list(record.pose) if record.pose is not None else None,
-            "heartbeat_at": record.heartbeat_at,
-            "fenced": record.fenced,
             "state": {k: self.codec.dump(v) for k, v in record.state.items()},
         }
         data = json.dumps(doc, separators=(",", ":"), allow_nan=False).encode("utf-8")
@@ -124,7 +93,6 @@ class Journal:
             return Record(
                 str(doc["agent"]), str(doc["digest"]), float(doc["epoch"]), state,
                 (float(pose[0]), float(pose[1])) if pose is not None else None,
-                None if doc["heartbeat_at"] is None else float(doc["heartbeat_at"]), bool(doc["fenced"]),
             )  # fmt: skip
         except (ValueError, KeyError, TypeError, IndexError, UnicodeDecodeError, CodecError):
             from marsmarket.errors import InputError

@@ -69,7 +69,6 @@ class OpNode(Node):
         self.status: dict[str, Status] = {}
         self.planned: dict[str, tuple[str, ...]] = {}  # each rover's holdings as it first reported them parked
         self.reports: dict[str, dict[str, Any]] = {}
-        self.fenced: set[str] = set()
         self.op: OpTraderAgent | None = None
         self.start_msg: dict[str, Start] = {}
         self.phase = "join"
@@ -98,15 +97,11 @@ class OpNode(Node):
         msg, who = env.message, env.sender.removeprefix("ctl/")
         if isinstance(msg, Ready) and msg.agent == who:
             self.ready.add(who)
-            if msg.fenced:
-                self.fenced.add(who)
         elif isinstance(msg, Status) and msg.agent == who:
             self.status[who] = msg
             fq = self.watcher.first_quiet
             if fq is not None and msg.parked is not None and list(msg.parked) == fq["key"]:
                 self.planned.setdefault(who, msg.holdings)
-            if msg.fenced:
-                self.fenced.add(who)
         elif isinstance(msg, Report) and msg.agent == who:
             self.reports[who] = json.loads(msg.body)
 
@@ -127,7 +122,7 @@ class OpNode(Node):
         op = OpTraderAgent(
             self.clock, self.bus, Account(OPTRADER), o.config, Team(self.robots), Mode.parse(o.mode), problem,
             o.mapa, np.random.default_rng(streams[0]), heartbeat_period=m.heartbeat_period,
-            heartbeat_timeout=m.heartbeat_timeout, observer=self.trace, watch_while_trading=True,
+            heartbeat_timeout=m.heartbeat_timeout, observer=self.trace, watch_while_trading=True, acknowledge=True,
         )  # fmt: skip
         op.observer = self.watcher
         self.op = op
@@ -144,7 +139,7 @@ class OpNode(Node):
 
     def _live(self) -> list[str]:
         assert self.op is not None
-        return [r for r in self.robots if r not in self.op.dead and r not in self.fenced]
+        return [r for r in self.robots if r not in self.op.dead]
 
     def _market_settled(self) -> bool:
         """Every live trader parked on the OpTrader's (non-blocked) announcement, nothing in flight."""
@@ -168,7 +163,7 @@ class OpNode(Node):
             self.quiet_at = self.watcher.first_quiet["t"]
             self._event("quiescent", t=self.quiet_at)
         if self.phase in ("market", "mission") and not self._live():
-            self.stopped, self.phase = "no-rovers", "finish"  # every rover dead or fenced: nothing can happen
+            self.stopped, self.phase = "no-rovers", "finish"  # every rover dead: nothing can happen
         elif self.phase == "market" and self._market_settled():
             self.phase = "finish"
         elif self.phase == "mission" and self.quiet_at is not None:

@@ -84,7 +84,7 @@ def _executed(node: OpNode, reports: dict[str, dict[str, Any]], planned: Plan, e
     end = max([*ends, *learned.values()], default=quiet_at)
     known = set(op.known)
     lost = set(op.lost())
-    dead = set(op.dead) | node.fenced
+    dead = set(op.dead)
     holders = {t: r for r, st in node.status.items() for t in st.holdings}
     lost |= {t for t in known - set(op.done) if holders.get(t) in dead}
     unfinished = sorted(known - set(op.done) - lost, key=problem.task_index.__getitem__)
@@ -105,7 +105,8 @@ def _executed(node: OpNode, reports: dict[str, dict[str, Any]], planned: Plan, e
         "execution_time": end - quiet_at,
         "planned_cost": c.total,
         "planned_makespan": c.makespan,
-        "deaths": list(op.deaths),
+        "deaths": sorted(set(op.deaths) & set(op.dead)),  # a rover declared dead that rejoined never died
+        "declared_dead": list(op.deaths),
         "obstacles": node.options.mission.obstacles,
         "stopped": node.stopped,
         "completions": dict(Counter(e["task"] for e in events if e["event"] == "complete")),
@@ -127,7 +128,7 @@ def fleet_result(node: OpNode, mine: dict[str, Any], wall_time: float, market_wa
             fq = rep.get("first_quiet") if rep is not None else None
             planned_routes[r] = tuple(fq["holdings"]) if fq else tuple(node.planned.get(r, ()))
         else:
-            planned_routes[r] = tuple(rep["holdings"]) if rep is not None and not rep.get("fenced") else ()
+            planned_routes[r] = tuple(rep["holdings"]) if rep is not None else ()
     plan = Plan(planned_routes)
     quiets = [s["first_quiet"]["t"] for s in states if s.get("first_quiet")]
     quiet_at = min(quiets) if quiets else None
@@ -165,12 +166,11 @@ def fleet_result(node: OpNode, mine: dict[str, Any], wall_time: float, market_wa
         processes=[
             {"agent": s["agent"], "role": "optrader" if s["agent"] == OPTRADER else "rover", "pid": s.get("pid"),
              "cpu_user": s["cpu_user"], "cpu_system": s["cpu_system"], "max_rss_kb": s["max_rss_kb"],
-             "messages": s["messages"], "fenced": s.get("fenced", ""), "restored": s.get("restored", False),
+             "messages": s["messages"], "restored": s.get("restored", False),
              "journal_writes": s.get("journal_writes", 0)}
             for s in states
         ],
         not_reported=sorted(set(node.robots) - set(reports)),
-        fenced=sorted(node.fenced),
         gone=[{"agent": a, "t": t} for a, t in node.presence.gone],
         stopped=node.stopped,
         trace=events,

@@ -10,12 +10,14 @@ coordinator says :class:`~marsmarket.fleet.control.Bye` (or leaves).
 Crashes and restarts: with ``--journal FILE`` the agent's stable state is
 written before every message it sends (:mod:`marsmarket.fleet.journal`).  A
 process started again with the same id and journal rejoins with that
-state, as a trader restarts in the simulation, unless the team may already
-have declared it dead (then it stays out: the OpTrader has sold its tasks
-again).  A process that finds it was stopped (SIGSTOP, or starved) for so
-long that it may have been declared dead fences itself the same way: it
-stops as if it had crashed and holds nothing, so no task is ever held, or
-done, by a rover the team has written off.
+state, as a trader restarts in the simulation.  A process that was stopped
+(SIGSTOP) or starved of CPU, or one started again, may meanwhile have been
+declared dead and its tasks sold again: it hears so from the OpTrader
+(:class:`~marsmarket.stack.interfaces.RoverDown`, resent on every report of
+a rover it counts dead), drops everything it held and rejoins
+empty-handed, as a rover whose radio was off does in the simulation; and
+since its completions count only once the OpTrader has recorded them
+(:mod:`marsmarket.fleet.confirm`), nothing it did while written off counts.
 """
 
 from __future__ import annotations
@@ -31,8 +33,9 @@ import numpy as np
 from marsmarket.bus.base import Envelope
 from marsmarket.errors import InputError
 from marsmarket.fleet.body import Body
+from marsmarket.fleet.confirm import ConfirmingRover
 from marsmarket.fleet.control import Bye, Finish, Ready, Report, Start, Status, control_name, digest, seeds
-from marsmarket.fleet.journal import Journal, Record, may_be_dead
+from marsmarket.fleet.journal import Journal, Record
 from marsmarket.fleet.node import Node, NodeSpec, Presence, final_state
 from marsmarket.market.ledger import Account
 from marsmarket.market.messages import token_key
@@ -40,8 +43,6 @@ from marsmarket.market.modes import Mode
 from marsmarket.market.turns import OPTRADER, Team
 from marsmarket.scheduling.routes import Geometry
 from marsmarket.scheduling.scheduler import make_scheduler
-from marsmarket.stack.interfaces import Heartbeat
-from marsmarket.stack.rover import RoverAgent
 
 __all__ = ["RoverNode", "RoverOptions", "run_rover"]
 
@@ -68,11 +69,9 @@ class RoverNode(Node):
         super().__init__(spec, options.events)
         self.options = options
         self.journal = Journal(options.journal, self.codec) if options.journal else None
-        self.agent: RoverAgent | None = None
+        self.agent: ConfirmingRover | None = None
         self.body: Body | None = None
         self.start: Start | None = None
-        self.heartbeat_at: float | None = None
-        self.fenced = ""
         self.restored = False
         self.reported = False
         self.done = False
@@ -82,7 +81,6 @@ class RoverNode(Node):
         self.bus.register(control_name(spec.agent), self._control)
         self.bus.watch_alive(self._alive)
         self.announce()
-        self.clock.guard = self._guard
 
     # ------------------------------------------------------------ control
     def _control(self, env: Envelope) -> None:
@@ -93,7 +91,7 @@ class RoverNode(Node):
             if self.start is None:
                 self._begin(msg)
             self.bus.send(control_name(self.spec.agent), control_name(OPTRADER),
-                          Ready(self.spec.agent, self.restored, bool(self.fenced)))  # fmt: skip
+                          Ready(self.spec.agent, self.restored))  # fmt: skip
         elif isinstance(msg, Finish) and msg.agent == self.spec.agent and self.agent is not None:
             self.reported = True
             body = json.dumps(self._final(), allow_nan=False, separators=(",", ":"))
@@ -129,7 +127,7 @@ class RoverNode(Node):
         cfg, m = start.config, start.mission
         scheduler = make_scheduler(cfg.scheduler, Geometry(problem), k, np.random.default_rng(streams[1 + k]))
         team = Team(tuple(r.id for r in problem.rovers))
-        agent = RoverAgent(
+        agent = ConfirmingRover(
             name, self.clock, self.bus, Account(name), cfg, team, Mode.parse(start.mode), problem, scheduler,
             np.random.default_rng(waits[k]), heartbeat_period=m.heartbeat_period, observer=self.trace,
             report_while_trading=True,
@@ -142,15 +140,11 @@ class RoverNode(Node):
         if record is not None and (record.digest, record.epoch, record.agent) != (start.digest, start.epoch, name):
             record = None  # another run's journal
         now = self.clock.now
-        if record is not None and may_be_dead(record, now, m.heartbeat_period, m.heartbeat_timeout):
-            self._fence(f"restarted {now - (record.heartbeat_at or 0.0):.1f} s after its last heartbeat")
-            return
         if record is not None:
             agent.recover(record.state)
             if self.body is not None and record.pose is not None:
                 self.body.place(*record.pose)
             self.restored = True
-            self.heartbeat_at = record.heartbeat_at
             agent.restart()
             log.info("%s: rejoined from its journal (%d tasks)", name, len(agent.holdings()))
         else:
@@ -159,51 +153,23 @@ class RoverNode(Node):
             self.body.start(max(0.0, now))
         self._send_status()
 
-    def _fence(self, why: str) -> None:
-        """Stop as if crashed and hold nothing: the team may have written this rover off."""
-        self.fenced = why
-        if self.agent is not None and self.start is not None:
-            self.trace.add(self.clock.now, "death", rover=self.spec.agent, task=self.agent.current, reason="fenced")
-        log.warning("%s: fenced (%s): it may have been declared dead, so it holds nothing", self.spec.agent, why)
-        agent = self.agent
-        if agent is not None and agent.alive:
-            agent.crash()
-        if self.body is not None:
-            self.body.stop()
-        if self.journal is not None and self.start is not None:
-            self.journal.write(Record(self.spec.agent, self.start.digest, self.start.epoch, {}, None,
-                                      self.heartbeat_at, fenced=True))  # fmt: skip
-
-    def _guard(self, now: float, gap: float) -> None:
-        """At every wake-up, before anything runs: was this process stopped long enough to be declared dead?"""
-        agent, start = self.agent, self.start
-        if agent is None or start is None or not agent.alive or self.fenced or self.heartbeat_at is None:
-            return
-        m = start.mission
-        if now - self.heartbeat_at >= m.heartbeat_timeout - m.heartbeat_period:
-            self._fence(f"no heartbeat for {now - self.heartbeat_at:.1f} s (stopped or starved)")
-
     def before_send(self, env: Envelope) -> None:
         """Write-ahead: journal the trader's state before any of its messages leaves."""
         agent = self.agent
         if agent is None or not agent.alive or env.sender.startswith("ctl/") or self.start is None:
             return
-        if isinstance(env.message, Heartbeat):
-            self.heartbeat_at = env.sent_at
         if self.journal is not None:
             pose = agent.pose() if self.body is not None else None
-            self.journal.write(Record(self.spec.agent, self.start.digest, self.start.epoch, agent.stable(), pose,
-                                      self.heartbeat_at))  # fmt: skip
+            self.journal.write(Record(self.spec.agent, self.start.digest, self.start.epoch, agent.stable(), pose))
 
     def _send_status(self) -> None:
         agent = self.agent
         if agent is None or self.done:
             return
-        alive = agent.alive and not self.fenced
         q = agent.parked
         st = Status(
             self.spec.agent, self.clock.now, token_key(q) if q is not None else None, bool(q and q.blocked),
-            len(agent.outbox), agent.holdings() if alive else (), agent.current, alive, bool(self.fenced),
+            len(agent.outbox), agent.holdings() if agent.alive else (), agent.current, agent.alive,
         )  # fmt: skip
         self.bus.send(control_name(self.spec.agent), control_name(OPTRADER), st)
         self.clock.call_later(self.options.status_period * self.clock.scale, self._send_status)
@@ -212,20 +178,16 @@ class RoverNode(Node):
         agent = self.agent
         assert agent is not None
         extra: dict[str, Any] = {
-            "fenced": self.fenced,
             "restored": self.restored,
             "executed": agent.executed(),
-            "done": list(agent.done) if not self.fenced else [],
+            "done": list(agent.done),
             "started_at": agent.started_at,
             "last_completion": agent.last_completion,
             "journal_writes": self.journal.writes if self.journal is not None else 0,
             "path": self.body.path if self.body is not None else [],
             "pid": os.getpid(),
         }
-        state = final_state(self, agent, extra)
-        if self.fenced:
-            state["holdings"] = []
-        return state
+        return final_state(self, agent, extra)
 
     def run(self) -> int:
         """Serve until the coordinator lets this rover go; the exit status."""

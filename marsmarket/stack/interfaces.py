@@ -39,6 +39,7 @@ __all__ = [
     "ExecutiveListener",
     "ExecutiveObserver",
     "Heartbeat",
+    "HeartbeatAck",
     "RoverDown",
     "RoverDownAck",
     "RoverUp",
@@ -174,6 +175,19 @@ class Heartbeat:
 
 
 @dataclass(frozen=True, slots=True)
+class HeartbeatAck:
+    """The OpTrader heard ``rover``'s :class:`Heartbeat` of time ``t`` while it counted the rover alive.
+
+    The completions that report listed are the team's: a rover that
+    confirms its completions (a networked team) counts a task done only once
+    it hears this, so a rover declared dead before its report arrived never
+    counts a task the OpTrader sold again."""
+
+    rover: str
+    t: float
+
+
+@dataclass(frozen=True, slots=True)
 class RoverDown:
     """The OpTrader declares ``rover`` dead (silent too long while others were heard), the ``n``-th time.
 
@@ -225,6 +239,6 @@ def wire_types() -> tuple[type, ...]:
     from marsmarket.stack.tasks import Backoff, Measure, Navigate, Node, NodeState, Ref, RetryPolicy
 
     layers: tuple[type, ...] = (ExecEvent, ExecSubscribe, ExecSpawn, ExecTerminate, ExecAck, Heartbeat)
-    layers += (RoverDown, RoverDownAck, RoverUp, RoverUpAck)
+    layers += (RoverDown, RoverDownAck, RoverUp, RoverUpAck, HeartbeatAck)
     carried = (PortValue, Pose, Node, NodeState, Ref, RetryPolicy, Navigate, Measure, Backoff)
     return (*WIRE_TYPES, *layers, *carried)

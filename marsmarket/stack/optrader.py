@@ -35,7 +35,7 @@ from marsmarket.market.optrader import OpTrader
 from marsmarket.market.protocol import AuctionRecord
 from marsmarket.market.turns import Team
 from marsmarket.problem import Problem
-from marsmarket.stack.interfaces import Heartbeat, RoverDown, RoverDownAck, RoverUp, RoverUpAck
+from marsmarket.stack.interfaces import Heartbeat, HeartbeatAck, RoverDown, RoverDownAck, RoverUp, RoverUpAck
 
 __all__ = ["OpTraderAgent", "OpTraderObserver"]
 
@@ -80,6 +80,9 @@ class OpTraderAgent(OpTrader):
         Watch the rovers' heartbeats from the market's opening, not only from
         the first quiescence (a networked team re-sells the tasks of a rover
         that dies while trading).
+    acknowledge
+        Answer every heartbeat of a rover it counts alive with a
+        :class:`HeartbeatAck` (for rovers that confirm their completions).
     """
 
     def __init__(
@@ -99,9 +102,11 @@ class OpTraderAgent(OpTrader):
         heartbeat_timeout: float = 10.0,
         observer: OpTraderObserver | None = None,
         watch_while_trading: bool = False,
+        acknowledge: bool = False,
     ) -> None:
         super().__init__(clock, bus, account, config, team, mode, problem, mapa, rng)
         self.watch_while_trading = watch_while_trading
+        self.acknowledge = acknowledge
         self.hidden = frozenset(hidden)
         self.release(set(self.hidden))
         self.known: set[str] = {t.id for t in problem.tasks if t.id not in self.hidden}
@@ -209,6 +214,8 @@ class OpTraderAgent(OpTrader):
             if t not in self.done:
                 self.done[t] = r
                 self.trace.on_done(t, r, self.clock.now)
+        if self.acknowledge:  # what it reported done is the team's now: it may count it
+            self.send(r, HeartbeatAck(r, hb.t))
         found = [t for t in hb.sensed if t in self.hidden and t not in self.known]
         for t in found:
             self.known.add(t)

@@ -293,12 +293,16 @@ class RoverAgent(RoboTrader):
         if tid != self.current:
             return
         self._let_go(tid)
-        self.done.append(tid)
-        self.last_completion = self.clock.now
-        self.idle_at_last = self.idle
-        self.trace.on_complete(self.name, tid, self.clock.now)
+        self.finished(tid, self.clock.now)
         self.refresh()
         self.dispatch()
+
+    def finished(self, tid: str, t: float) -> None:
+        """Task ``tid`` was completed at ``t``: count it done (a subclass may first wait for the OpTrader)."""
+        self.done.append(tid)
+        self.last_completion = t
+        self.idle_at_last = self.idle
+        self.trace.on_complete(self.name, tid, t)
 
     def on_failed(self, root: Node, reason: str) -> None:
         """The executive could not do a task: give it back to the OpTrader, never bid on it again."""
@@ -328,23 +332,20 @@ class RoverAgent(RoboTrader):
 
     # ------------------------------------------------------------ reports
     def _heartbeat(self) -> None:
+        self.send_report()
+        self.after(self.period, self._heartbeat)
+
+    def reported_done(self) -> tuple[str, ...]:
+        """The tasks a report lists as done."""
+        return tuple(self.done)
+
+    def send_report(self) -> None:
+        """Send the OpTrader a :class:`Heartbeat` now."""
         x, y = self.pose()
         parked = token_key(self.parked) if self.parked is not None else None
-        hb = Heartbeat(
-            self.name,
-            self.clock.now,
-            x,
-            y,
-            self.current,
-            self.reported(),
-            tuple(self.done),
-            tuple(self.sensed),
-            tuple(sorted(self.dead)),
-            parked,
-            self.declared,
-        )
+        hb = Heartbeat(self.name, self.clock.now, x, y, self.current, self.reported(), self.reported_done(),
+                       tuple(self.sensed), tuple(sorted(self.dead)), parked, self.declared)  # fmt: skip
         self.send(self.team.op, hb)
-        self.after(self.period, self._heartbeat)
 
     def start(self) -> None:
         super().start()
@@ -371,7 +372,7 @@ class RoverAgent(RoboTrader):
         state.update(
             committed=self.committed, done=tuple(self.done), sensed=tuple(self.sensed), executing=self.executing,
             started_at=self.started_at, idle=self.idle, idle_at_last=self.idle_at_last,
-            last_completion=self.last_completion,
+            last_completion=self.last_completion, declared=self.declared,
         )  # fmt: skip
         return state
 
@@ -383,7 +384,7 @@ class RoverAgent(RoboTrader):
         self.done, self.sensed = list(state["done"]), list(state["sensed"])
         self.executing, self.started_at = bool(state["executing"]), float(state["started_at"])
         self.idle, self.idle_at_last = float(state["idle"]), float(state["idle_at_last"])
-        self.last_completion = state["last_completion"]
+        self.last_completion, self.declared = state["last_completion"], int(state["declared"])
         self.current = self.committed = None
 
     def executed(self) -> dict[str, Any]:

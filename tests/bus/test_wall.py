@@ -39,13 +39,3 @@ def test_stop_from_another_thread_ends_run() -> None:
     clock = WallClock()
     threading.Timer(0.05, clock.stop).start()
     assert clock.run(timeout=30.0)
-
-
-def test_guard_sees_every_wake_up() -> None:
-    """The guard is called with the time and the gap before work runs."""
-    clock = WallClock(scale=1000.0, max_sleep=0.01)
-    seen: list[float] = []
-    clock.guard = lambda now, gap: seen.append(gap)
-    clock.call_later(20.0, lambda: None)
-    clock.run(until=lambda: len(seen) >= 3, timeout=30.0)
-    assert len(seen) >= 3 and all(g >= 0 for g in seen)

@@ -1,0 +1,85 @@
+"""A rover of a networked team: a task counts as done only once the OpTrader has its report.
+
+In one process a rover's completion and the OpTrader's learning of it
+cannot be torn apart by a crash of the process alone.  Across processes
+they can: a rover may finish a task and then be killed, stopped (SIGSTOP)
+or starved of CPU before its report arrives; the OpTrader declares it dead
+and sells the task again, and the task would be done twice.  So here the
+completion is a commit: the rover reports the finished task at once (in a
+:class:`~marsmarket.stack.interfaces.Heartbeat`, as ``done``) and counts it
+done (its trace's ``complete``, its ``done`` list) only when the OpTrader
+answers :class:`~marsmarket.stack.interfaces.HeartbeatAck` for that report,
+which it does only while it counts the rover alive, after recording the
+task as done.  A rover that hears instead that it was declared dead
+(:class:`~marsmarket.stack.interfaces.RoverDown`) drops its unconfirmed
+completions with everything else (the tasks were, or will be, sold again)
+and rejoins empty-handed.  A measurement whose report never reached the
+team (its rover was killed first) is therefore done again by another rover
+and counted once: the result was lost with the rover.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from marsmarket.bus.base import Envelope
+from marsmarket.stack.interfaces import HeartbeatAck
+from marsmarket.stack.rover import RoverAgent
+
+__all__ = ["ConfirmingRover"]
+
+
+class ConfirmingRover(RoverAgent):
+    """A :class:`~marsmarket.stack.rover.RoverAgent` whose completions count once the OpTrader confirms them.
+
+    Examples
+    --------
+    >>> issubclass(ConfirmingRover, RoverAgent)
+    True
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.unconfirmed: dict[str, tuple[float, float]] = {}  # task -> (completed at, idle time then)
+
+    def finished(self, tid: str, t: float) -> None:
+        """Report the completion at once; it counts when the OpTrader answers."""
+        self.unconfirmed[tid] = (t, self.idle)
+        self.send_report()
+
+    def reported_done(self) -> tuple[str, ...]:
+        return (*self.done, *self.unconfirmed)
+
+    def on_other(self, env: Envelope) -> None:
+        msg = env.message
+        if isinstance(msg, HeartbeatAck):
+            if msg.rover == self.name:
+                self._confirmed(msg.t)
+        else:
+            super().on_other(env)
+
+    def _confirmed(self, t: float) -> None:
+        """The OpTrader recorded the report of time ``t``: every completion it listed is done."""
+        for tid, (at, idle) in sorted(self.unconfirmed.items(), key=lambda kv: kv[1][0]):
+            if at <= t:
+                del self.unconfirmed[tid]
+                self.done.append(tid)
+                self.last_completion = at
+                self.idle_at_last = idle
+                self.trace.on_complete(self.name, tid, at)
+
+    def _drop_everything(self) -> None:
+        """Declared dead: completions the OpTrader never recorded go too (their tasks are sold again)."""
+        super()._drop_everything()
+        for tid in sorted(self.unconfirmed, key=lambda k: self.unconfirmed[k][0]):
+            self.trace.on_terminate(self.name, tid, "unconfirmed", self.clock.now)
+        self.unconfirmed.clear()
+
+    def stable(self) -> dict[str, Any]:
+        state = super().stable()
+        state["unconfirmed"] = tuple((tid, at, idle) for tid, (at, idle) in self.unconfirmed.items())
+        return state
+
+    def recover(self, state: dict[str, Any]) -> None:
+        super().recover(state)
+        self.unconfirmed = {str(tid): (float(at), float(idle)) for tid, at, idle in state["unconfirmed"]}
