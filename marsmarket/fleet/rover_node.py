@@ -17,7 +17,7 @@ declared dead and its tasks sold again: it hears so from the OpTrader
 a rover it counts dead), drops everything it held and rejoins
 empty-handed, as a rover whose radio was off does in the simulation; and
 since its completions count only once the OpTrader has recorded them
-(:mod:`marsmarket.fleet.confirm`), nothing it did while written off counts.
+(:mod:`marsmarket.stack.confirm`), nothing it did while written off counts.
 """
 
 from __future__ import annotations
@@ -33,7 +33,6 @@ import numpy as np
 from marsmarket.bus.base import Envelope
 from marsmarket.errors import InputError
 from marsmarket.fleet.body import Body
-from marsmarket.fleet.confirm import ConfirmingRover
 from marsmarket.fleet.control import Bye, Finish, Ready, Report, Start, Status, control_name, digest, seeds
 from marsmarket.fleet.journal import Journal, Record
 from marsmarket.fleet.node import Node, NodeSpec, Presence, final_state
@@ -43,6 +42,7 @@ from marsmarket.market.modes import Mode
 from marsmarket.market.turns import OPTRADER, Team
 from marsmarket.scheduling.routes import Geometry
 from marsmarket.scheduling.scheduler import make_scheduler
+from marsmarket.stack.confirm import ConfirmingRover
 
 __all__ = ["RoverNode", "RoverOptions", "run_rover"]
 

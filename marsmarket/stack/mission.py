@@ -35,6 +35,7 @@ from marsmarket.market.session import AgentFactory, MarketSession
 from marsmarket.market.turns import Team
 from marsmarket.problem import Problem
 from marsmarket.scheduling.scheduler import Scheduler
+from marsmarket.stack.confirm import ConfirmingRover
 from marsmarket.stack.executive import Executive
 from marsmarket.stack.options import MissionOptions
 from marsmarket.stack.optrader import OpTraderAgent
@@ -70,7 +71,7 @@ class _Agents(AgentFactory):
         jitter: np.random.Generator,
     ) -> RoverAgent:
         o = self.options
-        return RoverAgent(
+        return (ConfirmingRover if o.confirm else RoverAgent)(
             name, clock, bus, account, config, team, mode, problem, scheduler, jitter,
             survey=o.survey, heartbeat_period=o.heartbeat_period, policy=o.retry, observer=self.trace,
         )  # fmt: skip
@@ -91,7 +92,7 @@ class _Agents(AgentFactory):
         return OpTraderAgent(
             clock, bus, account, config, team, mode, problem, mapa, rng,
             hidden=[t.id for t in o.hidden], heartbeat_period=o.heartbeat_period,
-            heartbeat_timeout=o.heartbeat_timeout, observer=self.trace,
+            heartbeat_timeout=o.heartbeat_timeout, observer=self.trace, acknowledge=o.confirm,
         )  # fmt: skip
 
 

@@ -139,6 +139,12 @@ class MissionOptions:
         rover declared dead by mistake drops its tasks and rejoins).
     max_time
         Safety cap on execution time, s.
+    confirm
+        Rovers count a completion only once the OpTrader has recorded it
+        (:class:`~marsmarket.stack.confirm.ConfirmingRover`; the OpTrader
+        acknowledges every report): a rover declared dead before its report
+        arrived never counts a task sold again (a networked team always
+        confirms).
 
     Examples
     --------
@@ -166,6 +172,7 @@ class MissionOptions:
     executive: ExecutiveParams = field(default_factory=ExecutiveParams)
     retry: RetryPolicy = field(default_factory=RetryPolicy)
     max_time: float = 50_000.0
+    confirm: bool = False
 
     def __post_init__(self) -> None:
         number(self.control_rate, "control_rate", low=0.0, low_open=True, high=1000.0)

@@ -86,6 +86,7 @@ def test_pause_during_execution_every_task_done_once(capsys: pytest.CaptureFixtu
     assert code == 0 and ex["success"], ex
     assert [f["fault"] for f in out["faults_applied"]] == ["pause", "continue"]
     assert not ex["lost_tasks"] and not ex["unfinished"] and ex["done_twice"] == []
+    assert ex["deaths"] == []  # declared dead (by mistake) or not, it never died
     _gone(out)
 
 
@@ -95,8 +96,23 @@ def test_a_restarted_rover_rejoins_from_its_journal(capsys: pytest.CaptureFixtur
     assert code == 0 and out["quiescent"] and not out["unallocated"]
     r2 = [p for p in out["processes"] if p["agent"] == "r2"]
     assert len(r2) == 2 and r2[0]["exit"] == "SIGKILL"
-    assert r2[1].get("restored") or r2[1].get("fenced")  # rejoined from the journal, or stayed out if written off
+    assert r2[1].get("restored") and r2[1].get("exit") == 0
     _held_once(out, 6)
+    _gone(out)
+
+
+def test_a_rover_killed_while_executing_and_restarted_does_every_task_once(capsys: pytest.CaptureFixture[str]) -> None:
+    """Killed while driving and started again with its journal: it rejoins (dropping what was sold again if it
+    was declared dead meanwhile), the mission succeeds and every task is completed exactly once."""
+    code, out = _json(capsys, "fleet", *MISSION, "--seed", "3", "--kill", "r2@15", "--restart", "r2@16")
+    ex = out["executed"]
+    assert code == 0 and ex["success"], ex
+    assert [f["fault"] for f in out["faults_applied"]] == ["kill", "restart"]
+    r2 = [p for p in out["processes"] if p["agent"] == "r2"]
+    assert len(r2) == 2 and r2[0]["exit"] == "SIGKILL" and r2[1].get("restored") and r2[1]["exit"] == 0
+    assert ex["completions"] == dict.fromkeys(ex["completions"], 1)
+    assert sorted(ex["completions"]) == sorted(f"rock-{i:02d}" for i in range(1, 6))
+    assert not ex["lost_tasks"] and not ex["unfinished"] and ex["deaths"] == []
     _gone(out)
 
 

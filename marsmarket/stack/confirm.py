@@ -1,11 +1,10 @@
-"""A rover of a networked team: a task counts as done only once the OpTrader has its report.
+"""A rover whose completions count only once the OpTrader has its report (every rover of a networked team).
 
-In one process a rover's completion and the OpTrader's learning of it
-cannot be torn apart by a crash of the process alone.  Across processes
-they can: a rover may finish a task and then be killed, stopped (SIGSTOP)
-or starved of CPU before its report arrives; the OpTrader declares it dead
-and sells the task again, and the task would be done twice.  So here the
-completion is a commit: the rover reports the finished task at once (in a
+A rover may finish a task and then fall silent before its report arrives:
+killed (SIGKILL), stopped (SIGSTOP), starved of CPU, or with its radio off.
+The OpTrader declares it dead and sells the task again, and the task is
+done twice (:class:`~marsmarket.stack.rover.RoverAgent` counts it done when
+it finishes).  So here the completion is a commit: the rover reports the finished task at once (in a
 :class:`~marsmarket.stack.interfaces.Heartbeat`, as ``done``) and counts it
 done (its trace's ``complete``, its ``done`` list) only when the OpTrader
 answers :class:`~marsmarket.stack.interfaces.HeartbeatAck` for that report,
