@@ -1,6 +1,6 @@
 """Benchmark of the team as processes over Zenoh on 127.0.0.1 (``marsmarket fleet``), against the sim bus.
 
-Run: ``python benchmarks/bench_zenoh.py [--seeds 10] [--fault-runs 20] [--only plan,faults,attack]``.
+Run: ``python benchmarks/bench_zenoh.py [--seeds 10] [--fault-runs 20] [--only plan,faults,attack] [--keep DIR]``.
 
 * ``plan``: for each seed, the 50 rocks x 6 rovers field in round-robin mode
   over Zenoh with ``--auction-seconds 0.05`` and ``marsmarket run`` (the sim
@@ -8,9 +8,12 @@ Run: ``python benchmarks/bench_zenoh.py [--seeds 10] [--fault-runs 20] [--only p
   messages per second, p50 / p99 one-way latency, CPU time and peak memory
   of every process (from ``wait4``).
 * ``faults``: a smaller field executed (``--execute``) with a rover
-  SIGKILLed while trading, SIGKILLed while executing, and SIGSTOPped for
-  longer than the heartbeat timeout while executing: tasks done once, lost,
-  unfinished, done twice, and the mission check.
+  SIGKILLed while trading, SIGKILLed while executing, SIGKILLed while
+  executing and started again a second later (``--restart``, from its
+  journal), and SIGSTOPped for longer than the heartbeat timeout while
+  executing: tasks done once, lost, unfinished, done twice, rovers that
+  really died, declarations of death (a rover stopped or starved of CPU is
+  declared dead by mistake and rejoins), and the mission check.
 * ``attack``: ``fleet --attack 2500`` (10,000 hostile messages: intruder,
   forger, replay, garbage): refused by reason, accepted.
 
@@ -22,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -78,12 +82,13 @@ def plan(seeds: range, rocks: int, rovers: int) -> None:
               f"  {max(rss):7.1f}")  # fmt: skip
 
 
-def faults(runs: int, rocks: int, rovers: int, speed: float) -> None:
+def faults(runs: int, rocks: int, rovers: int, speed: float, keep: str | None = None) -> None:
     print(f"== faults: {rocks} rocks x {rovers} rovers executed at --speed {speed:g}, r3 killed / paused, {runs} seeds")
-    print("case            runs  success  all-done-once  lost  unfinished  done-twice  deaths  wall-s-median")
+    print("case              runs  success  all-done-once  lost  unfinished  done-twice  deaths  declared  wall-s-med")
     field = ["--rocks", str(rocks), "--rovers", str(rovers), "--execute", "--speed", str(speed),
              "--auction-seconds", "0.1", "--timeout", "900"]  # fmt: skip
-    rows: dict[str, list[dict[str, Any]]] = {"kill trading": [], "kill executing": [], "pause executing": []}
+    names = ("kill trading", "kill executing", "restart executing", "pause executing")
+    rows: dict[str, list[dict[str, Any]]] = {name: [] for name in names}
     for s in range(runs):
         base = _cli("fleet", *field, "--seed", str(s))
         if "executed" not in base:
@@ -94,9 +99,12 @@ def faults(runs: int, rocks: int, rovers: int, speed: float) -> None:
         cases = {
             "kill trading": ["--kill", f"r3@{0.4 * quiet:.3f}"],
             "kill executing": ["--kill", f"r3@{ex_at:.3f}"],
+            "restart executing": ["--kill", f"r3@{ex_at:.3f}", "--restart", f"r3@{ex_at + 1:.3f}"],
             "pause executing": ["--pause", f"r3@{ex_at:.3f}+8"],  # 8 s > the 5 s heartbeat timeout
         }
         for name, extra in cases.items():
+            if keep:  # every run's trace, to look into a failed one
+                extra = [*extra, "--trace", os.path.join(keep, f"{name.replace(' ', '-')}-{s}.jsonl")]
             rows[name].append(_cli("fleet", *field, "--seed", str(s), *extra))
     for name, rs in rows.items():
         ok = [r for r in rs if "executed" in r]
@@ -104,12 +112,12 @@ def faults(runs: int, rocks: int, rovers: int, speed: float) -> None:
         once = sum(1 for e in ex if e["completions"] and all(n == 1 for n in e["completions"].values())
                    and not e["lost_tasks"] and not e["unfinished"])  # fmt: skip
         wall = statistics.median([r["fleet_wall_time"] for r in ok]) if ok else float("nan")
-        print(f"{name:15} {len(rs):4d}  {sum(e['success'] for e in ex):7d}  {once:13d}"
+        print(f"{name:17} {len(rs):4d}  {sum(e['success'] for e in ex):7d}  {once:13d}"
               f"  {sum(len(e['lost_tasks']) for e in ex):4d}  {sum(len(e['unfinished']) for e in ex):10d}"
               f"  {sum(len(e['done_twice']) for e in ex):10d}  {sum(len(e['deaths']) for e in ex):6d}"
-              f"  {wall:13.1f}")  # fmt: skip
+              f"  {sum(len(e['declared_dead']) for e in ex):8d}  {wall:10.1f}")  # fmt: skip
         for r in rs:
-            if "executed" not in r or not r["executed"]["success"]:
+            if "executed" not in r or not r["executed"]["success"] or r["executed"]["done_twice"]:
                 e = r.get("executed", {})
                 print(f"   failed: seed {r.get('seed')} status {r.get('status')} {r.get('error', '')}"
                       f" lost {e.get('lost_tasks')} unfinished {e.get('unfinished')} twice {e.get('done_twice')}"
@@ -141,13 +149,16 @@ def main() -> None:
     ap.add_argument("--fault-rovers", type=int, default=4)
     ap.add_argument("--speed", type=float, default=15.0)
     ap.add_argument("--only", default="plan,faults,attack")
+    ap.add_argument("--keep", metavar="DIR", help="write every fault run's trace here")
     a = ap.parse_args()
     t0 = time.perf_counter()
     only = set(a.only.split(","))
     if "plan" in only:
         plan(range(a.seeds), a.rocks, a.rovers)
     if "faults" in only:
-        faults(a.fault_runs, a.fault_rocks, a.fault_rovers, a.speed)
+        if a.keep:
+            os.makedirs(a.keep, exist_ok=True)
+        faults(a.fault_runs, a.fault_rocks, a.fault_rovers, a.speed, a.keep)
     if "attack" in only:
         attack(a.rocks, a.rovers)
     print(f"(benchmark wall time {time.perf_counter() - t0:.0f} s on a shared 2-core machine)")

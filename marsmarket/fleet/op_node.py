@@ -141,12 +141,20 @@ class OpNode(Node):
         assert self.op is not None
         return [r for r in self.robots if r not in self.op.dead]
 
+    def _may_return(self) -> bool:
+        """Whether a rover declared dead still runs (its presence token is here): stopped or starved, or a
+        new process of it, it will rejoin, so the tasks only it can do are not lost yet."""
+        assert self.op is not None
+        return any(r in self.presence.present for r in self.op.dead)
+
     def _market_settled(self) -> bool:
         """Every live trader parked on the OpTrader's (non-blocked) announcement, nothing in flight."""
         op = self.op
         assert op is not None
         q = op.parked
         if q is None or q.blocked or op.outbox or op.census or any(op.notify.values()) or op.offerable():
+            return False
+        if self._may_return():  # a rover declared dead by mistake rejoins first
             return False
         key = token_key(q)
         for r in self._live():
@@ -162,12 +170,12 @@ class OpNode(Node):
         if self.quiet_at is None and self.watcher.first_quiet is not None:
             self.quiet_at = self.watcher.first_quiet["t"]
             self._event("quiescent", t=self.quiet_at)
-        if self.phase in ("market", "mission") and not self._live():
+        if self.phase in ("market", "mission") and not self._live() and not self._may_return():
             self.stopped, self.phase = "no-rovers", "finish"  # every rover dead: nothing can happen
         elif self.phase == "market" and self._market_settled():
             self.phase = "finish"
         elif self.phase == "mission" and self.quiet_at is not None:
-            if op.finished() and op.parked is not None:
+            if op.finished() and op.parked is not None and not (op.lost() and self._may_return()):
                 self.phase = "finish"
             elif now - self.quiet_at > self.options.mission.max_time:
                 self.stopped, self.phase = "time-cap", "finish"

@@ -128,7 +128,8 @@ def fleet_result(node: OpNode, mine: dict[str, Any], wall_time: float, market_wa
             fq = rep.get("first_quiet") if rep is not None else None
             planned_routes[r] = tuple(fq["holdings"]) if fq else tuple(node.planned.get(r, ()))
         else:
-            planned_routes[r] = tuple(rep["holdings"]) if rep is not None else ()
+            # a rover still declared dead holds nothing: the OpTrader sold its tasks again
+            planned_routes[r] = tuple(rep["holdings"]) if rep is not None and r not in op.dead else ()
     plan = Plan(planned_routes)
     quiets = [s["first_quiet"]["t"] for s in states if s.get("first_quiet")]
     quiet_at = min(quiets) if quiets else None
