@@ -104,7 +104,9 @@ def test_a_restarted_rover_rejoins_from_its_journal(capsys: pytest.CaptureFixtur
 def test_a_rover_killed_while_executing_and_restarted_does_every_task_once(capsys: pytest.CaptureFixture[str]) -> None:
     """Killed while driving and started again with its journal: it rejoins (dropping what was sold again if it
     was declared dead meanwhile), the mission succeeds and every task is completed exactly once."""
-    code, out = _json(capsys, "fleet", *MISSION, "--seed", "3", "--kill", "r2@15", "--restart", "r2@16")
+    slower = [*MISSION[: MISSION.index("--speed")], "--speed", "5", *MISSION[MISSION.index("--speed") + 2 :]]
+    # at --speed 5 the mission outlasts the new process's start-up (a few wall seconds on a loaded machine)
+    code, out = _json(capsys, "fleet", *slower, "--seed", "3", "--kill", "r2@15", "--restart", "r2@16")
     ex = out["executed"]
     assert code == 0 and ex["success"], ex
     assert [f["fault"] for f in out["faults_applied"]] == ["kill", "restart"]
