@@ -51,8 +51,8 @@ def register(sub: Any) -> None:
     p.set_defaults(handler=cmd_keys)
 
 
-def _problem(args: argparse.Namespace) -> Any:
-    return load_problem(args, "run")
+def _problem(args: argparse.Namespace, command: str) -> Any:
+    return load_problem(args, command)
 
 
 def cmd_keys(args: argparse.Namespace) -> int:
@@ -60,7 +60,7 @@ def cmd_keys(args: argparse.Namespace) -> int:
     from marsmarket.bus.keys import key_filename, write_team
     from marsmarket.market.turns import OPTRADER
 
-    problem = _problem(args)
+    problem = _problem(args, "keys")
     agents = [OPTRADER, *(r.id for r in problem.rovers)]
     team = write_team(args.team_dir, agents, problem.name)
     files = {a: os.path.join(args.team_dir, key_filename(a)) for a in agents}
@@ -73,7 +73,7 @@ def cmd_rover(args: argparse.Namespace) -> int:
     """``marsmarket rover ROVER_ID --scenario S --connect tcp/HOST:PORT --key KEYFILE``."""
     from marsmarket.fleet.rover_node import RoverOptions, run_rover
 
-    problem = _problem(args)
+    problem = _problem(args, "rover")
     if args.rover_id not in problem.rover_index:
         raise InputError(f"no rover {args.rover_id!r} in the scenario", field="ROVER_ID")
     spec = _node_spec(args, args.rover_id, problem, "client", connect=[args.connect])
@@ -86,7 +86,7 @@ def cmd_optrader(args: argparse.Namespace) -> int:
     from marsmarket.market.turns import OPTRADER
 
     check_files(args, [("--trace", args.trace)])
-    problem = _problem(args)
+    problem = _problem(args, "optrader")
     options = OpOptions(
         mode=args.mode, mapa=args.mapa, seed=args.seed, config=network_config(args), mission=fleet_mission(args),
         scale=args.speed, join_timeout=args.join_timeout, timeout=args.timeout, hold=args.hold,

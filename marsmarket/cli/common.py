@@ -50,6 +50,9 @@ __all__ = [
 LIMITS: dict[str, tuple[int, int]] = {
     "run": (1000, 100),  # 1000 x 50 peaks at 5.3 GB today (every bid is kept)
     "execute": (1000, 100),
+    "keys": (1000, 100),  # a team file for what `run` can plan
+    "rover": (1000, 100),
+    "optrader": (1000, 100),
     "table1": (1000, 100),
     "compare": (500, 50),  # it runs OR-Tools routing too
     "routing": (500, 50),  # solve --method routing / pyvrp: 2000 x 200 was killed at 23 GB

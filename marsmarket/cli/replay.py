@@ -6,7 +6,7 @@ import argparse
 import time
 from typing import Any
 
-from marsmarket.cli.common import check_files, emit
+from marsmarket.cli.common import check_files, emit, say
 
 __all__ = ["cmd_replay", "register"]
 
@@ -34,7 +34,16 @@ def cmd_replay(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     trace = read_trace(args.file)
     size = write_replay(trace, args.out)
+    if not trace.ended:
+        say("warning", f"{args.file}: no end record: the trace was cut short (or is older); replaying what it holds")
     seconds = time.perf_counter() - t0
-    out = {"trace": args.file, "written": [args.out], "bytes": size, "events": len(trace.events), "seconds": seconds}
+    out = {
+        "trace": args.file,
+        "written": [args.out],
+        "bytes": size,
+        "events": len(trace.events),
+        "ended": trace.ended,
+        "seconds": seconds,
+    }
     emit(args, out, f"wrote {args.out} ({size / 1024:.0f} KiB, {len(trace.events)} events) in {seconds:.2f} s")
     return 0

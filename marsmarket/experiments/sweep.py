@@ -278,6 +278,8 @@ def parse_sweep_spec(
             if not isinstance(path, str) or not path.strip():
                 raise InputError(f"must be a file name, got {path!r}", field=f"{where}.file")
             full = os.path.join(base, path)
+            if os.path.isdir(full):
+                raise InputError(f"{full!r} is a directory, not a scenario file", field=f"{where}.file")
             if not os.path.isfile(full):
                 raise InputError(f"no such file {full!r} (relative to the spec's directory)", field=f"{where}.file")
             scenarios.append(ScenarioFile(path, load_scenario(full, max_tasks=max_tasks, max_rovers=max_rovers)))

@@ -214,6 +214,11 @@ class SweepCache:
 
     def __init__(self, directory: str | os.PathLike[str]) -> None:
         self.directory = Path(directory)
+        for p in (self.directory, *self.directory.parents):  # fail before any run, not at the first store
+            if p.exists():
+                if not p.is_dir():
+                    raise InputError(f"{str(p)!r} is not a directory", field="--cache")
+                break
 
     def _path(self, key: str) -> Path:
         return self.directory / key[:2] / f"{key}.json"

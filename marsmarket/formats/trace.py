@@ -28,6 +28,10 @@ Every **event** line has ``t`` (simulated seconds since the first auction),
   order, the task it is working on first) and ``cost`` (its scheduler's
   cost of them, s, priced from where the rover was at that moment).
 
+The last line is the **end record**, ``{"t":...,"seq":...,"event":"end","events":N}``
+with ``N`` the number of event lines before it: a file cut short (even at a
+line boundary) lacks it, and the reader says so (:attr:`TraceFile.ended`).
+
 The same seed gives the same file, byte for byte.
 """
 
@@ -43,7 +47,17 @@ from typing import Any
 from marsmarket.errors import InputError
 from marsmarket.io import decode_text, read_input
 
-__all__ = ["MAX_TRACE_BYTES", "SCHEMA", "VERSION", "TraceFile", "encode", "header", "parse_trace", "read_trace"]
+__all__ = [
+    "MAX_TRACE_BYTES",
+    "SCHEMA",
+    "VERSION",
+    "TraceFile",
+    "encode",
+    "end_record",
+    "header",
+    "parse_trace",
+    "read_trace",
+]
 
 #: The header's ``schema``.
 SCHEMA = "marsmarket-trace"
@@ -80,6 +94,19 @@ def header(scenario: Mapping[str, Any] | None = None, mission: Mapping[str, Any]
     return out
 
 
+def end_record(events: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The last line of a trace whose event lines are ``events`` (sorted): the count, after the last event.
+
+    Examples
+    --------
+    >>> end_record([{"t": 2.5, "seq": 7, "event": "death"}])
+    {'t': 2.5, 'seq': 8, 'event': 'end', 'events': 1}
+    """
+    t = events[-1]["t"] if events else 0.0
+    seq = max((e["seq"] for e in events), default=-1) + 1
+    return {"t": t, "seq": seq, "event": "end", "events": len(events)}
+
+
 @dataclass(frozen=True)
 class TraceFile:
     """A trace as read: its header and its events (in file order).
@@ -94,6 +121,8 @@ class TraceFile:
     header: Mapping[str, Any]
     events: Sequence[Mapping[str, Any]]
     file: str | None = None
+    #: Whether the file ends with its end record (False: cut short, or written before the end record existed).
+    ended: bool = False
 
     @property
     def version(self) -> int:
@@ -197,13 +226,24 @@ def parse_trace(lines: Sequence[str], file: str | None = None) -> TraceFile:
         head = _check_header(_line(rows[0][1], rows[0][0]))
         events: list[Mapping[str, Any]] = []
         last: tuple[float, int] | None = None
+        ended = False
         for n, text in rows[1:]:
             obj = _line(text, n)
+            if ended:
+                raise InputError("an event after the end record", field=f"line {n}")
             last = _check_event(obj, n, last)
+            if obj["event"] == "end":
+                count = obj.get("events")
+                if count != len(events) or isinstance(count, bool):
+                    raise InputError(
+                        f"the end record counts {count!r} events, the file has {len(events)}", field=f"line {n}"
+                    )
+                ended = True
+                continue
             events.append(obj)
     except InputError as exc:
         raise (exc.with_file(file) if file else exc) from None
-    return TraceFile(head, events, file)
+    return TraceFile(head, events, file, ended)
 
 
 def read_trace(path: str | os.PathLike[str]) -> TraceFile:

@@ -24,16 +24,10 @@ Ownership protocol (robust to loss, duplication, delay and reordering):
 A task is thus always held by exactly one trader or, between clearing and
 the buyer's answer, in exactly one seller's outbox.
 
-Token protocol: the holder of a token (the round-robin :class:`YourTurn`,
-or the asynchronous mode's :class:`Probe`) passes it by message and resends
-it until the recipient's :class:`TokenAck`; a recipient that does not answer
-``token_tries`` sends is skipped.  A trader accepts only tokens whose key is
-above every key it has seen, so copies die.  A trader that sees no sign of
-the token for a long while (its watchdog) regenerates it in a new epoch.  The
-holder that detects quiescence announces :class:`Quiescent` to everyone
-(resent until each :class:`QuiescentAck`); a trader that has heard it is
-*parked*; a parked trader with new business (a task came back to it) wakes
-the market by starting a new epoch.
+Token protocol (:mod:`marsmarket.market.ring`): the turn passes by message,
+resent until acknowledged; a silent recipient is skipped; a lost token is
+regenerated.  Quiescence (:mod:`marsmarket.market.announce`): its detector
+announces it to everyone, and every trader parks.
 
 Crashes: :meth:`Trader.crash` stops a trader (it receives nothing, its timers
 die); :meth:`Trader.restart` brings it back with its holdings, outbox and
@@ -46,10 +40,11 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 from marsmarket.bus.base import Bus, Clock, Envelope
+from marsmarket.market.announce import QuiescenceAnnouncer
 from marsmarket.market.ledger import Account
 from marsmarket.market.messages import (
     Award,
@@ -63,18 +58,16 @@ from marsmarket.market.messages import (
     QuiescentAck,
     TokenAck,
     YourTurn,
-    token_key,
 )
 from marsmarket.market.modes import MarketConfig
+from marsmarket.market.ring import Token, TokenRing
 from marsmarket.market.rto import RetransmitTimer
 from marsmarket.market.storage import StableStorage
 from marsmarket.market.turns import Team
 
-__all__ = ["AuctionRecord", "Trader", "TraderObserver"]
+__all__ = ["AuctionRecord", "Token", "Trader", "TraderObserver"]
 
 log = logging.getLogger("marsmarket")
-
-Token = YourTurn | Probe
 
 
 @dataclass
@@ -118,7 +111,7 @@ class TraderObserver:
         """``trader`` accepted a token."""
 
 
-class Trader(StableStorage):
+class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
     """Shared protocol machinery; see the module docstring.
 
     Parameters
@@ -401,177 +394,6 @@ class Trader(StableStorage):
 
         self.after(self.patience(), timeout)
 
-    # ------------------------------------------------------------ token
-    def _ack_token(self, tok: Token) -> None:
-        self.send(tok.sender, TokenAck(tok.epoch, tok.origin, tok.seq, self.name))
-
-    def _fresh(self, key: Key) -> bool:
-        return self.seen is None or key > self.seen
-
-    def _on_token(self, tok: Token) -> None:
-        if tok.sender != self.name:
-            self._ack_token(tok)
-        key = token_key(tok)
-        if tok.recipient != self.name or not self._fresh(key):
-            return  # a copy, a stale token, or a misaddressed one
-        self.seen = key
-        self.last_sign = self.clock.now
-        self.parked = None
-        self.holding = self.last_token = tok
-        self.observer.on_token(self, tok)
-        self.on_token(tok)
-
-    def on_token(self, tok: Token) -> None:
-        """This trader now holds ``tok`` (subclasses take their turn)."""
-        raise NotImplementedError
-
-    def pass_token(self, tok: Token) -> None:
-        """Hand ``tok`` (already addressed) on; resent until acknowledged."""
-        self.holding = None
-        for _ in self.team.members:  # hand over the turns of traders declared dead at once
-            if tok.recipient not in self.dead:
-                break
-            tok = self.skip(tok)
-        if tok.recipient == self.name:  # a ring of one: the next turn is ours again
-            self.after(0.0, lambda: self._on_token(tok))
-            return
-        self.outgoing = tok
-        self._out_tries = 0
-        self._out_sent_at = self.clock.now
-        self.send(tok.recipient, tok)
-        self.after(self.timer(tok.recipient).wait(0), lambda: self._resend_token(tok))
-
-    def _resend_token(self, tok: Token) -> None:
-        if self.outgoing is not tok:
-            return  # acknowledged (or superseded)
-        self._out_tries += 1
-        tries = 1 if tok.recipient in self.down else self.config.token_tries
-        if self._out_tries >= tries or tok.recipient in self.dead:
-            self.outgoing = None
-            self.down.add(tok.recipient)
-            log.debug("%s: %s does not take the token; skipping it", self.name, tok.recipient)
-            self.pass_token(self.skip(tok))
-            return
-        self.send(tok.recipient, tok)
-        self.after(self.timer(tok.recipient).wait(self._out_tries), lambda: self._resend_token(tok))
-
-    def skip(self, tok: Token) -> Token:
-        """The token to send instead of ``tok`` when its recipient does not answer."""
-        raise NotImplementedError
-
-    def _on_token_ack(self, ack: TokenAck) -> None:
-        out = self.outgoing
-        if out is not None and token_key(out) == token_key(ack) and ack.sender == out.recipient:
-            self._answered(ack.sender, self._out_tries, self._out_sent_at)
-            self.outgoing = None
-            self.last_sign = self.clock.now
-            self.down.discard(ack.sender)
-
-    def new_epoch(self) -> Key:
-        """The key of a token this trader starts now (a wake-up or a regeneration)."""
-        epoch = 0 if self.seen is None else self.seen[0] + 1
-        return (epoch, self.name, 0)
-
-    def wake(self) -> None:
-        """New business while parked: start a new epoch with this trader's own turn."""
-        if self.parked is None or self.holding is not None:
-            return
-        self.parked = None
-        self.start_token(self.new_epoch())
-
-    def start_token(self, key: Key) -> None:
-        """Create the first token of epoch ``key`` and take the turn (subclasses)."""
-        raise NotImplementedError
-
-    def regenerate_after(self) -> float:
-        """Silence (s) after which this trader regenerates a lost token (staggered by rank)."""
-        members = self.team.members
-        slot = self.config.auction_seconds + 2 * self.patience()
-        return 2 * len(members) * slot + members.index(self.name) * slot
-
-    def watch(self) -> None:
-        """Watchdog: regenerate the token after :meth:`regenerate_after` s with no sign of it.
-
-        It looks again when the silence could first be long enough (signs of
-        the token keep coming while the market is alive), and at least one
-        auction's time later.
-        """
-        idle = self.parked is None and self.holding is None and self.outgoing is None
-        timeout = self.regenerate_after()
-        now = self.clock.now
-        if idle and now - self.last_sign > timeout:
-            log.debug("%s: no sign of the token for %.1f s; regenerating it", self.name, timeout)
-            self.last_sign = now
-            self.start_token(self.new_epoch())
-        due = max(self.config.auction_seconds, self.last_sign + timeout - now + 1e-6)
-        self.after(due, self.watch)
-
-    # ------------------------------------------------------------ quiescence
-    def declare(self, tok: Token, *, blocked: bool = False) -> None:
-        """Announce quiescence (or a blocked market) to everyone."""
-        turns, rounds = tok.turns, tok.rounds
-        q = Quiescent(tok.epoch, tok.origin, tok.seq, self.name, blocked, turns, rounds)
-        self.holding = None
-        self._announce = dict.fromkeys(self.team.peers(self.name), 0)
-        self._park(q)
-        self._announce_round(q)
-
-    def retry_after(self) -> float:
-        """Seconds after a blocked announcement before this trader tries the market again
-        (staggered by rank, so the first to try wakes the others)."""
-        members = self.team.members
-        slot = self.config.auction_seconds + self.patience()
-        return 2 * len(members) * slot + members.index(self.name) * slot
-
-    def _retry(self, q: Quiescent) -> None:
-        if self.parked is q:
-            self.parked = None
-            self.start_token(self.new_epoch())
-
-    def _announce_key(self) -> Key | None:
-        q = self.parked
-        return None if q is None or q.detector != self.name else token_key(q)
-
-    def _announce_round(self, q: Quiescent) -> None:
-        if self.parked is not q:
-            return
-        for peer in sorted(self._announce):  # until each answers (a trader that is down hears it when back)
-            if peer in self.dead:
-                del self._announce[peer]
-                continue
-            self._announce[peer] += 1
-            self.send(peer, q)
-        if self._announce:
-            self.after(self.config.ack_timeout, lambda: self._announce_round(q))
-
-    def _on_quiescent(self, q: Quiescent) -> None:
-        self.send(q.detector, QuiescentAck(q.epoch, q.origin, q.seq, self.name))
-        key = token_key(q)
-        if self.seen is not None and key < self.seen:
-            return  # the market moved on since
-        if self.parked is not None and token_key(self.parked) == key:
-            return
-        self.seen = key
-        self.holding = None
-        self._park(q)
-
-    def _park(self, q: Quiescent) -> None:
-        self.parked = q
-        self.outgoing = None
-        self.observer.on_parked(self, q)
-        self.on_quiescent(q)
-        if q.blocked:  # somebody did not answer: try the market again later (it may have been loss)
-            self.after(self.retry_after(), lambda: self._retry(q))
-        if self.dirty and q.detector != self.name and self.changed_while_parked():
-            self.wake()
-
-    def on_quiescent(self, announcement: Quiescent) -> None:
-        """The market is parked (subclasses: a rover starts executing at the first quiescence)."""
-
-    def changed_while_parked(self) -> bool:
-        """Whether this trader has business that a parked market must hear of (subclasses)."""
-        return False
-
     # ------------------------------------------------------------ crashes
     def crash(self) -> None:
         """Stop: receive nothing, send nothing, every timer dies (state survives)."""
@@ -601,7 +423,3 @@ class Trader(StableStorage):
 
     def on_restart(self) -> None:
         """Resume after a restart (subclasses: take the held turn again, re-arm timers)."""
-
-    def advance(self, tok: Token, **changes: Any) -> Token:
-        """``tok`` one pass later, with ``changes`` applied."""
-        return replace(tok, seq=tok.seq + 1, sender=self.name, turns=tok.turns + 1, **changes)

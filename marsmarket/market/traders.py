@@ -37,7 +37,8 @@ from marsmarket.bus.base import Bus, Clock
 from marsmarket.market.ledger import Account
 from marsmarket.market.messages import Award, Key, Probe, YourTurn
 from marsmarket.market.modes import MarketConfig, Mode
-from marsmarket.market.protocol import AuctionRecord, Token, Trader
+from marsmarket.market.protocol import AuctionRecord, Trader
+from marsmarket.market.ring import Token
 from marsmarket.market.turns import Sync, Team, TurnRules
 from marsmarket.problem import Problem
 

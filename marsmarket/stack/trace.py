@@ -27,7 +27,7 @@ from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 from marsmarket.bus.base import Envelope
-from marsmarket.formats.trace import encode, header
+from marsmarket.formats.trace import encode, end_record, header
 from marsmarket.io import problem_to_dict
 from marsmarket.market.messages import AwardReject
 from marsmarket.market.protocol import AuctionRecord
@@ -160,8 +160,9 @@ class Trace(ExecutiveObserver, RoverObserver, OpTraderObserver):
 
     # ------------------------------------------------------------ output
     def lines(self) -> list[str]:
-        """The header line, then the events' JSON lines, sorted."""
-        return [encode(self.header), *(encode(e) for e in self.sorted_events())]
+        """The header line, then the events' JSON lines, sorted, then the end record."""
+        events = self.sorted_events()
+        return [encode(self.header), *(encode(e) for e in events), encode(end_record(events))]
 
 
 class TraceMonitor(MarketMonitor):
@@ -247,7 +248,10 @@ def write_trace(trace: Trace, path: str | os.PathLike[str]) -> None:
     --------
     >>> import os, tempfile
     >>> tr = Trace(); tr.add(0.5, "death", rover="r2")
-    >>> p = os.path.join(tempfile.mkdtemp(), "t.jsonl"); write_trace(tr, p); open(p).read().splitlines()
-    ['{"schema":"marsmarket-trace","version":2}', '{"t":0.5,"seq":0,"event":"death","rover":"r2"}']
+    >>> p = os.path.join(tempfile.mkdtemp(), "t.jsonl"); write_trace(tr, p)
+    >>> for line in open(p): print(line, end="")
+    {"schema":"marsmarket-trace","version":2}
+    {"t":0.5,"seq":0,"event":"death","rover":"r2"}
+    {"t":0.5,"seq":1,"event":"end","events":1}
     """
     write_output(path, "".join(line + "\n" for line in trace.lines()))

@@ -74,3 +74,11 @@ def test_a_rover_not_in_the_team_file_is_refused(tmp_path: Path, capsys: pytest.
     code = main(["rover", "r1", "--scenario", "mars", *FIELD, "--connect", "tcp/127.0.0.1:1",
                  "--key", str(a / "rover-r1.key"), "--team", str(b / "team.json")])  # fmt: skip
     assert code == 2 and "--key" in capsys.readouterr().err
+
+
+def test_keys_refuses_a_team_too_large_naming_itself(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`keys --rovers` beyond the limit is refused in the words of `keys`, before anything is written."""
+    assert main(["keys", str(tmp_path / "team"), "--rovers", "1000000000"]) == 2
+    err = capsys.readouterr().err
+    assert err == "marsmarket: error: --rovers: 1000000000 rovers is more than `keys` supports (100 rovers)\n"
+    assert not (tmp_path / "team").exists()

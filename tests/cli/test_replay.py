@@ -49,3 +49,22 @@ def test_replay_needs_execute_and_a_distinct_output(capsys: pytest.CaptureFixtur
     trace.write_text("{}\n")
     assert main(["replay", str(trace), "-o", str(trace)]) == 2
     assert trace.read_text() == "{}\n"
+
+
+def test_a_trace_cut_at_a_line_boundary_is_replayed_with_a_warning(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """A trace that lost its last lines still replays, but the user is told it was cut short; a whole one is not."""
+    trace, page = tmp_path / "t.jsonl", tmp_path / "m.html"
+    assert main(["run", "--rocks", "6", "--rovers", "2", "--execute", "--trace", str(trace), "--json"]) == 0
+    capsys.readouterr()
+    assert main(["replay", str(trace), "-o", str(page), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == "" and json.loads(captured.out)["ended"] is True
+    lines = trace.read_text().splitlines(keepends=True)
+    cut = tmp_path / "cut.jsonl"
+    cut.write_text("".join(lines[: len(lines) // 2]))
+    assert main(["replay", str(cut), "-o", str(tmp_path / "cut.html"), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["ended"] is False and (tmp_path / "cut.html").exists()
+    assert captured.err.count("\n") == 1 and "no end record: the trace was cut short" in captured.err

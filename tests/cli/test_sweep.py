@@ -74,3 +74,21 @@ def test_output_suffix_is_checked_before_any_work(capsys: pytest.CaptureFixture[
     spec.write_text(SPEC)
     assert main(["sweep", str(spec), "-o", str(tmp_path / "r.xlsx"), "--no-cache"]) == 2
     assert "-o: must end in .csv or .parquet" in capsys.readouterr().err
+
+
+def test_a_cache_that_is_a_file_or_a_scenario_that_is_a_directory_fails_before_any_run(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """--cache naming a regular file, and a scenario file that is a directory, are one error line before any work."""
+    spec, out, blocker = tmp_path / "s.toml", tmp_path / "r.csv", tmp_path / "taken"
+    spec.write_text(SPEC)
+    blocker.write_text("not a directory")
+    for cache in (blocker, blocker / "sub"):
+        assert main(["sweep", str(spec), "-o", str(out), "--cache", str(cache), "--workers", "1"]) == 2
+        err = capsys.readouterr().err
+        assert err == f"marsmarket: error: --cache: {str(blocker)!r} is not a directory\n" and not out.exists()
+    (tmp_path / "field.toml").mkdir()
+    spec.write_text(SPEC.replace("mars = { seeds = [0, 1], rocks = 6, rovers = 2 }", 'file = "field.toml"'))
+    assert main(["sweep", str(spec), "-o", str(out), "--no-cache"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "scenarios[0].file:" in err and "is a directory, not a scenario file" in err

@@ -51,3 +51,30 @@ def test_reader_refuses_what_is_not_a_text_file(tmp_path: Path) -> None:
     (tmp_path / "b.jsonl").write_bytes(b"\xff\xfe")
     with pytest.raises(InputError, match="not UTF-8"):
         read_trace(tmp_path / "b.jsonl")
+
+
+def test_a_written_trace_ends_with_its_end_record_and_any_cut_loses_it() -> None:
+    """The writer's last line is the end record; every prefix of the file reads as not ended, the whole as ended."""
+    from marsmarket.stack.trace import Trace
+
+    tr = Trace(header({"rovers": []}))
+    tr.add(2.0, "death", rover="r2")
+    tr.add(1.0, "start", rover="r1", task="a")
+    lines = tr.lines()
+    whole = parse_trace(lines)
+    assert whole.ended and [e["event"] for e in whole.events] == ["start", "death"]
+    assert all(not parse_trace(lines[:k]).ended for k in range(1, len(lines)))
+
+
+@pytest.mark.parametrize(
+    ("tail", "message"),
+    [
+        (['{"t":1,"seq":1,"event":"end","events":0}'], "line 3: the end record counts 0 events, the file has 1"),
+        (['{"t":1,"seq":1,"event":"end","events":true}'], "the end record counts True events"),
+        (['{"t":1,"seq":1,"event":"end","events":1}', '{"t":2,"seq":2,"event":"x"}'], "line 4: an event after the end"),
+    ],
+)
+def test_a_wrong_or_misplaced_end_record_is_refused(tail: list[str], message: str) -> None:
+    """An end record must count the events before it and be the last line."""
+    with pytest.raises(InputError, match=message.replace("(", r"\(")):
+        parse_trace([HEAD, '{"t":1,"seq":0,"event":"x"}', *tail], "t.jsonl")
