@@ -1,4 +1,4 @@
-"""``marsmarket optrader``, ``marsmarket rover`` and ``marsmarket keys``: one agent per process, across hosts."""
+"""``marsmarket optrader``, ``rover``, ``router`` and ``keys``: one agent per process, across hosts."""
 
 from __future__ import annotations
 
@@ -12,15 +12,17 @@ from marsmarket.cli.network import add_network_options, add_node_options, finish
 from marsmarket.cli.network import node_spec as _node_spec
 from marsmarket.errors import InputError
 
-__all__ = ["cmd_keys", "cmd_optrader", "cmd_rover", "register"]
+__all__ = ["cmd_keys", "cmd_optrader", "cmd_router", "cmd_rover", "register"]
 
 
 def register(sub: Any) -> None:
-    """Add ``optrader``, ``rover`` and ``keys`` to the subparsers ``sub``."""
+    """Add ``optrader``, ``rover``, ``router`` and ``keys`` to the subparsers ``sub``."""
     p = sub.add_parser("optrader", help="run the OpTrader (the team's router) as one process",
                        description="Run the OpTrader and coordinate a team of rover processes to the end.")  # fmt: skip
     add_node_options(p)
-    p.add_argument("--listen", required=True, metavar="tcp/HOST:PORT", help="where the rovers connect")
+    where = p.add_mutually_exclusive_group(required=True)
+    where.add_argument("--listen", metavar="tcp/HOST:PORT", help="be the team's router: where the rovers connect")
+    where.add_argument("--connect", metavar="tcp/HOST:PORT", help="a client of the team's router (marsmarket router)")
     p.add_argument("--join-timeout", type=pos_seconds, default=120.0, help="wait this long for every rover, s")
     p.add_argument("--timeout", type=pos_seconds, default=3600.0, help="the whole run may take this long, s")
     p.add_argument("--events-fd", type=int_type(low=0), default=None, help=argparse.SUPPRESS)
@@ -32,13 +34,26 @@ def register(sub: Any) -> None:
     p = sub.add_parser("rover", help="run one rover as one process", description="Run one rover of a team.")
     p.add_argument("rover_id", metavar="ROVER_ID", help="the rover's id in the scenario")
     add_node_options(p)
-    p.add_argument("--connect", required=True, metavar="tcp/HOST:PORT", help="the OpTrader's --listen address")
+    p.add_argument(
+        "--connect",
+        required=True,
+        metavar="tcp/HOST:PORT",
+        help="the team's router: the OpTrader's --listen (or a marsmarket router)",
+    )
     p.add_argument("--tls", metavar="CERT_DIR", help="TLS with mutual authentication (ca.pem, cert.pem, key.pem)")
     p.add_argument("--journal", metavar="FILE", help="journal of the rover's state (a restart rejoins from it)")
     p.add_argument("--events", metavar="FILE.jsonl",
                    help="append each trace event to FILE as it happens (what it did survives a kill)")  # fmt: skip
     p.add_argument("--start-timeout", type=pos_seconds, default=120.0, help="wait this long for the OpTrader, s")
     p.set_defaults(handler=cmd_rover)
+
+    p = sub.add_parser("router", help="run a team's Zenoh router on its own",
+                       description="Route a team's messages (the OpTrader then connects as a client).")  # fmt: skip
+    p.add_argument("--listen", required=True, metavar="tcp/HOST:PORT", help="where the team's agents connect")
+    p.add_argument("--tls", metavar="CERT_DIR", help="TLS with mutual authentication (ca.pem, cert.pem, key.pem)")
+    p.add_argument("--timeout", type=pos_seconds, default=None, help="stop after this long, s (default: on a signal)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(handler=cmd_router)
 
     p = sub.add_parser("keys", help="make a team's key pairs and team file",
                        description="Write an Ed25519 key pair per agent (keys 0600) and the team file.")  # fmt: skip
@@ -99,10 +114,22 @@ def cmd_optrader(args: argparse.Namespace) -> int:
             raise InputError(f"cannot write: {exc.strerror}", field="--events-fd") from None
         options.events = events
     try:
-        spec = _node_spec(args, OPTRADER, problem, "router", listen=[args.listen])
+        if args.listen:
+            spec = _node_spec(args, OPTRADER, problem, "router", listen=[args.listen])
+        else:
+            spec = _node_spec(args, OPTRADER, problem, "client", connect=[args.connect])
         result = run_optrader(spec, options)
     finally:
         if events is not None:
             events.close()
     sys.stdout.flush()
     return finish(args, result, problem)
+
+
+def cmd_router(args: argparse.Namespace) -> int:
+    """``marsmarket router --listen tcp/HOST:PORT``: route until SIGINT / SIGTERM (or ``--timeout``)."""
+    from marsmarket.fleet.router import run_router
+
+    out = run_router([args.listen], tls=args.tls, timeout=args.timeout)
+    emit(args, out, f"routed on {args.listen} for {out['seconds']:.1f} s ({out['stopped']})")
+    return 0
