@@ -7,5 +7,6 @@
 * :mod:`~marsmarket.fleet.journal`: a rover's write-ahead journal (a restarted process rejoins from it);
 * :mod:`~marsmarket.fleet.body`: a rover's own pymunk body in a mission;
 * :mod:`~marsmarket.fleet.report`: the run's result from the agents' final states;
+* :mod:`~marsmarket.fleet.router`: ``marsmarket router``, a team's Zenoh router as a process of its own;
 * :mod:`~marsmarket.fleet.driver`: ``marsmarket fleet``, the team on loopback with real kills and pauses.
 """
