@@ -5,11 +5,11 @@ killed (SIGKILL), stopped (SIGSTOP), starved of CPU, or with its radio off.
 The OpTrader declares it dead and sells the task again, and the task is
 done twice (:class:`~marsmarket.stack.rover.RoverAgent` counts it done when
 it finishes).  So here the completion is a commit: the rover reports the finished task at once (in a
-:class:`~marsmarket.stack.interfaces.Heartbeat`, as ``done``) and counts it
-done (its trace's ``complete``, its ``done`` list) only when the OpTrader
-answers :class:`~marsmarket.stack.interfaces.HeartbeatAck` for that report,
-which it does only while it counts the rover alive, after recording the
-task as done.  A rover that hears instead that it was declared dead
+:class:`~marsmarket.stack.interfaces.Heartbeat`, as ``done``); the OpTrader,
+if it counts the rover alive, records the task done, writes the trace's
+``complete`` (the record is the commit's, in the one process that decides)
+and answers :class:`~marsmarket.stack.interfaces.HeartbeatAck`; the rover
+counts the task in its own ``done`` list only then.  A rover that hears instead that it was declared dead
 (:class:`~marsmarket.stack.interfaces.RoverDown`) drops its unconfirmed
 completions with everything else (the tasks were, or will be, sold again)
 and rejoins empty-handed.  A measurement whose report never reached the
@@ -62,10 +62,9 @@ class ConfirmingRover(RoverAgent):
         for tid, (at, idle) in sorted(self.unconfirmed.items(), key=lambda kv: kv[1][0]):
             if at <= t:
                 del self.unconfirmed[tid]
-                self.done.append(tid)
+                self.done.append(tid)  # the OpTrader wrote the trace's ``complete`` when it recorded it
                 self.last_completion = at
                 self.idle_at_last = idle
-                self.trace.on_complete(self.name, tid, at)
 
     def _drop_everything(self) -> None:
         """Declared dead: completions the OpTrader never recorded go too (their tasks are sold again)."""

@@ -48,6 +48,9 @@ class OpTraderObserver:
     def on_done(self, task: str, rover: str, t: float) -> None:
         """The OpTrader learned that ``rover`` completed ``task``."""
 
+    def on_complete(self, rover: str, task: str, t: float) -> None:
+        """``rover``'s completion of ``task`` counts (written here when the rovers confirm their completions)."""
+
     def on_silence(self, rover: str, t: float, last_heard: float) -> None:
         """A rover is declared dead (missing heartbeats)."""
 
@@ -82,7 +85,11 @@ class OpTraderAgent(OpTrader):
         that dies while trading).
     acknowledge
         Answer every heartbeat of a rover it counts alive with a
-        :class:`HeartbeatAck` (for rovers that confirm their completions).
+        :class:`HeartbeatAck`, for rovers that confirm their completions
+        (:class:`~marsmarket.stack.confirm.ConfirmingRover`); the trace's
+        ``complete`` is then written here, when the OpTrader records the
+        report, so the record and the decision cannot be torn apart by a
+        rover's crash.
     """
 
     def __init__(
@@ -213,6 +220,8 @@ class OpTraderAgent(OpTrader):
         for t in hb.done:
             if t not in self.done:
                 self.done[t] = r
+                if self.acknowledge:
+                    self.trace.on_complete(r, t, self.clock.now)
                 self.trace.on_done(t, r, self.clock.now)
         if self.acknowledge:  # what it reported done is the team's now: it may count it
             self.send(r, HeartbeatAck(r, hb.t))
