@@ -5,9 +5,15 @@ from __future__ import annotations
 
 from collections import Counter
 from functools import cache
+from pathlib import Path
+from typing import Any
 
+from marsmarket.fleet.journal import Journal, Record
+from marsmarket.fleet.node import codec
+from marsmarket.market.session import AgentFactory, MarketSession
 from marsmarket.scenarios import mars
 from marsmarket.stack import MissionOptions, MissionReport, plan_and_execute
+from marsmarket.stack.confirm import ConfirmingRover
 from verify.missions import check_mission
 
 PROBLEM = mars(3, rocks=12, rovers=4)
@@ -52,3 +58,30 @@ def test_confirmation_changes_nothing_without_faults() -> None:
     plain = plan_and_execute(PROBLEM, seed=3, options=MissionOptions(heartbeat_timeout=5.0))[1]
     confirmed = plan_and_execute(PROBLEM, seed=3, options=MissionOptions(heartbeat_timeout=5.0, confirm=True))[1]
     assert confirmed.completed == plain.completed and confirmed.all_done()
+
+
+class _Confirming(AgentFactory):
+    """A market session whose rovers are confirming rovers."""
+
+    def robot(self, name: str, *args: Any) -> ConfirmingRover:
+        return ConfirmingRover(name, *args)
+
+
+def test_unconfirmed_completions_and_declarations_survive_the_journal(tmp_path: Path) -> None:
+    """stable() -> journal file -> recover() in a new rover: it still reports its unconfirmed completions
+    (the OpTrader may not have recorded them) and keeps the declarations of its death it complied with."""
+    problem = mars(3, rocks=6, rovers=2)
+    first = MarketSession(problem, seed=3, agents=_Confirming())
+    first.run()
+    old = first.robots[0]
+    assert isinstance(old, ConfirmingRover)
+    old.unconfirmed, old.declared = {"rock-01": (12.5, 3.0)}, 2
+    journal = Journal(tmp_path / "r1.journal", codec())
+    journal.write(Record(old.name, "d", 0.0, old.stable(), None))
+    record = journal.load()
+    assert record is not None
+    new = MarketSession(problem, seed=3, agents=_Confirming()).robots[0]
+    assert isinstance(new, ConfirmingRover)
+    new.recover(record.state)
+    assert new.unconfirmed == old.unconfirmed and new.declared == 2
+    assert "rock-01" in new.reported_done() and sorted(new.holdings()) == sorted(old.holdings())
