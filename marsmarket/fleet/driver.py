@@ -369,6 +369,8 @@ class _Fleet:
     def _apply(self, what: str, fault: Fault, now: float) -> None:
         child = self.rovers.get(fault.rover)
         if what == "restart":
+            if child is not None and "SIGKILL" in child.signalled:
+                child.wait(10.0)  # killed a moment ago: the kernel may not have torn it down yet
             if child is not None and not child.poll():
                 log.warning("--restart %s@%g: its process still runs; not restarted", fault.rover, fault.at)
                 return
