@@ -57,6 +57,7 @@ from verify.bundle_checks import brute_bundle_cost, bundle_bid_violations, bundl
 from verify.plans import check_plan
 from verify.quiescence import QuiescenceBound, quiescence_bound
 from verify.state import capability_violations, ledger_violations, ownership_violations, pending_awards
+from verify.swap_checks import brute_exchange_cost, swap_bid_violations, swap_sale_violations, swap_take_violations
 from verify.violations import InvariantViolation, Violation
 
 if TYPE_CHECKING:
@@ -185,9 +186,10 @@ class MarketInvariants(MarketMonitor):
         self._extend(capability_violations(session))
 
     def _trade_part(self, session: MarketSession, award: Award, delta: float) -> None:
+        """One trader's real travel change for a trade; a swap has three (seller, buyer, seller again)."""
         parts = self._trade.setdefault(award.award, [])
         parts.append(delta)
-        if len(parts) != 2:
+        if len(parts) != (3 if award.exchange else 2):
             return
         total = parts[0] + parts[1]
         eps = session.config.epsilon
@@ -266,6 +268,10 @@ class MarketInvariants(MarketMonitor):
             call, routes = self._calls[(env_recipient, bid.auction, bid.bidder)]
             self.stats["bundle_bids"] += len(bid.bundles)
             self._extend(bundle_bid_violations(p, call, bid, routes, eps))
+        if bid.swaps:
+            call, routes = self._calls[(env_recipient, bid.auction, bid.bidder)]
+            self.stats["swap_offers"] += len(bid.swaps)
+            self._extend(swap_bid_violations(p, call, bid, routes, eps))
         prices = dict(bid.prices)
         if not any(
             q.keys() == prices.keys() and all(abs(prices[t] - (c + eps)) <= _tol(c) for t, c in q.items())
@@ -295,10 +301,17 @@ class MarketInvariants(MarketMonitor):
         if taken:  # the buyer took it now
             self.stats["takes"] += 1
             self.stats["bundle_takes"] += bool(award.bundle)
+            trade = self._awards.get(award.answers, award)  # a return award is part of its swap
+            if award.exchange:  # a swap: its return award must be out now, with the task given back
+                back = next((a for a in buyer.outbox.values() if a.answers == award.award), None)
+                self._extend(swap_take_violations(session.problem, award, before, after, back))
+                self.stats["swap_takes"] += 1
+                if back is not None:
+                    self._awards[back.award] = back
+            self.stats["swap_returns"] += bool(award.answers)
             if award.seller != OPTRADER:
-                self._trade_part(
-                    session, award, self._travel(session, buyer.name, after) - self._travel(session, buyer.name, before)
-                )
+                delta = self._travel(session, buyer.name, after) - self._travel(session, buyer.name, before)
+                self._trade_part(session, trade, delta)
 
     def on_auction_open(self, session: MarketSession, record: AuctionRecord) -> None:
         """The auctioneer offers only what it holds (and the OpTrader only what some rover can do)."""
@@ -342,7 +355,9 @@ class MarketInvariants(MarketMonitor):
             else:
                 bid = record.bids.get(a.buyer)
                 bid_price = None if bid is None else (
-                    dict(bid.bundles).get(a.tasks) if a.bundle else dict(bid.prices).get(a.task)
+                    dict(bid.bundles).get(a.tasks) if a.bundle
+                    else {(t, u): q for t, u, q in bid.swaps}.get((a.task, a.exchange)) if a.exchange
+                    else dict(bid.prices).get(a.task)
                 )  # fmt: skip
                 if bid_price != a.price:
                     self._report(
@@ -394,6 +409,17 @@ class MarketInvariants(MarketMonitor):
             self.stats["trades"] += 1
             self.stats["bundle_trades"] += bool(a.bundle)
             js = [p.task_index[t] for t in a.tasks]
+            after = tuple(session.traders[seller].scheduler.route)  # type: ignore[attr-defined]
+            if a.exchange:  # a swap: the seller's side recomputed, the buyer's as it quoted it
+                self.stats["swap_trades"] += 1
+                kb, routes = p.rover_index[a.buyer], self._calls.get((seller, rec.auction, a.buyer), (None, []))[1]
+                u = p.task_index.get(a.exchange, -1)
+                quoted = [brute_exchange_cost(p, kb, r, u, js[0]) for r in routes]
+                self._extend(swap_sale_violations(p, a, before, after, quoted, session.config.epsilon))
+                self._trade_part(
+                    session, a, self._travel(session, seller, after) - self._travel(session, seller, before)
+                )
+                continue
             if not set(js) <= set(before):
                 self._report("award", f"{seller!r} sold task(s) {a.label!r} it did not hold", a.task, seller)
                 continue
@@ -432,7 +458,6 @@ class MarketInvariants(MarketMonitor):
                     a.task,
                     a.buyer,
                 )
-            after = tuple(session.traders[seller].scheduler.route)  # type: ignore[attr-defined]
             self._trade_part(session, a, self._travel(session, seller, after) - self._travel(session, seller, before))
 
     def on_end(self, session: MarketSession, result: MarketResult) -> None:

@@ -61,7 +61,9 @@ class OwnershipModel(MarketInvariants):
     The model knows only the protocol's rules: an auction's award moves its
     task from the seller into flight; the first delivered copy of an award
     id moves it to the buyer, unless the buyer refuses it; the first copy of
-    a refusal moves it back to the seller; later copies change nothing.
+    a refusal moves it back to the seller; later copies change nothing.  A
+    swap proposal taken also moves the task the buyer gives back into
+    flight, in the one return award the buyer made in the same step.
     """
 
     def __init__(self) -> None:
@@ -95,6 +97,12 @@ class OwnershipModel(MarketInvariants):
             if msg.award not in getattr(buyer, "rejected_awards", ()):
                 for t in msg.tasks:  # all of a bundle, at once
                     self.owner[t] = msg.buyer
+                if msg.exchange:  # a swap: the task given back is in flight in the buyer's return award
+                    back = [a for a in getattr(buyer, "outbox", {}).values() if a.answers == msg.award]
+                    assert len(back) == 1, f"swap {msg.award} taken with {len(back)} return awards"
+                    assert self.owner.get(msg.exchange) == msg.buyer, f"swap {msg.award} of a task not the buyer's"
+                    self.moves[back[0].award] = back[0].tasks
+                    self.owner[msg.exchange] = f"award {back[0].award}"
             # a refused award stays in flight until the refusal reaches the seller
         elif isinstance(msg, AwardReject) and msg.award not in self.returned:
             tasks = self.moves.get(msg.award, (msg.task,))

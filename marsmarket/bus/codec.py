@@ -26,8 +26,9 @@ from typing import Any
 
 __all__ = ["SCHEMA", "CodecError", "JsonCodec"]
 
-#: Version of the wire format; a payload of another version is refused.
-SCHEMA = 1
+#: Version of the wire format; a payload of another version is refused (2: the swap contracts'
+#: fields of ``CallForBids``, ``Bid`` and ``Award``).
+SCHEMA = 2
 
 #: Fields of a task node that are run-time state, not part of a task tree sent to another rover.
 _RUNTIME = {"Node": {"id", "parent", "state", "started_at", "ended_at", "deadline", "retries", "reason"},

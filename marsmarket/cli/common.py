@@ -298,9 +298,10 @@ def add_market_options(p: argparse.ArgumentParser, mode: bool = True) -> None:
     )
     p.add_argument(
         "--contracts",
-        choices=["single", "bundle"],
+        choices=["single", "bundle", "swap", "all"],
         default="single",
-        help="RoboTrader contracts: single tasks (the paper's) or also bundles of two adjacent tasks",
+        help="RoboTrader contracts: single tasks (the paper's), also bundles of two adjacent tasks, also swaps "
+        "of one task each between two rovers, or all (bundles and swaps)",
     )
 
 

@@ -51,6 +51,10 @@ class CallForBids:
     RoboTrader's adjacent pairs); ``bundle_size`` > 1 invites bidders to bid
     on bundles of up to that many offered tasks of their own choosing (the
     OpTrader's combinatorial clearing).  Each is priced as one insertion.
+
+    Swap contracts (:mod:`marsmarket.market.swaps`): ``swaps`` invites each
+    bidder to offer exchanges of one of its tasks for one of ``tasks``,
+    which a RoboTrader lists in its route's order.
     """
 
     auction: int
@@ -60,6 +64,7 @@ class CallForBids:
     best: int = 0
     bundles: tuple[tuple[str, ...], ...] = ()
     bundle_size: int = 0
+    swaps: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,12 +73,16 @@ class Bid:
 
     ``bundles`` are its prices for bundles (the cost of inserting all of a
     bundle's tasks at once, + epsilon), each to be won whole or not at all.
+    ``swaps`` are its exchange offers ``(task, give, price)``: it takes the
+    auctioneer's ``task`` and gives its own ``give`` for ``price`` (the
+    change of its own cost + epsilon; negative: the bidder pays).
     """
 
     auction: int
     bidder: str
     prices: tuple[tuple[str, float], ...]
     bundles: tuple[tuple[tuple[str, ...], float], ...] = ()
+    swaps: tuple[tuple[str, str, float], ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,6 +97,11 @@ class Award:
     (price 0), which re-auctions it.  A bundle award also carries the other
     tasks of the bundle in ``bundle``: it is one contract, taken or refused
     whole (:attr:`tasks` is all of them).
+
+    A swap (:mod:`marsmarket.market.swaps`) is two awards: the seller's
+    names in ``exchange`` the buyer's task it wants back; the buyer, taking
+    it, gives that task back at once in a mandatory *return* award whose
+    ``answers`` is the first award's id.
     """
 
     award: str
@@ -99,6 +113,8 @@ class Award:
     mandatory: bool = False
     give_back: bool = False
     bundle: tuple[str, ...] = ()
+    exchange: str = ""
+    answers: str = ""
 
     @property
     def tasks(self) -> tuple[str, ...]:

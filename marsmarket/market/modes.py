@@ -63,7 +63,7 @@ class Mode(StrEnum):
 
 #: The OpTrader's clearing rules and the RoboTraders' contract types (``paper`` / ``single``: the paper's).
 CLEARINGS = ("paper", "combinatorial")
-CONTRACTS = ("single", "bundle")
+CONTRACTS = ("single", "bundle", "swap", "all")
 
 #: The paper's five modes, in Table 1's order.
 MODES = (Mode.NRTA, Mode.OTRAND, Mode.OTFIRST, Mode.OTNORM, Mode.OTAFTER)
@@ -111,9 +111,11 @@ class MarketConfig:
         to three offered tasks too, cleared by exact winner determination:
         :mod:`marsmarket.market.winner`; at MAPA 1 the same as the paper's).
     contracts
-        What a RoboTrader sells: ``"single"`` tasks (the paper's) or also
+        What a RoboTrader sells: ``"single"`` tasks (the paper's), also
         ``"bundle"`` s of two tasks adjacent on its route
-        (:mod:`marsmarket.market.bundles`).
+        (:mod:`marsmarket.market.bundles`), also ``"swap"`` s of one of its
+        tasks for one of a bidder's (:mod:`marsmarket.market.swaps`), or
+        ``"all"`` of them.
 
     Examples
     --------

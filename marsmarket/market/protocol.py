@@ -83,7 +83,8 @@ class AuctionRecord:
 
     ``reserves`` maps task id -> the auctioneer's reserve at clearing (``inf``
     for the OpTrader); ``bundles`` are the bundles it offered whole and
-    ``bundle_reserves`` their reserves (what removing all of one saves).
+    ``bundle_reserves`` their reserves (what removing all of one saves); ``swaps`` whether it
+    invited swap offers (:mod:`marsmarket.market.swaps`).
     """
 
     auction: int
@@ -97,6 +98,7 @@ class AuctionRecord:
     random: bool = False
     bundles: tuple[tuple[str, ...], ...] = ()
     bundle_reserves: dict[tuple[str, ...], float] = field(default_factory=dict)
+    swaps: bool = False
 
 
 class TraderObserver:
@@ -304,11 +306,14 @@ class Trader(StableStorage):
     ) -> AuctionRecord:
         """Offer ``offered`` (and ``bundles`` of them, each sold whole) until ``closes_at``; arm the closing timer."""
         self._auction_seq += 1
-        rec = AuctionRecord(self._auction_seq, self.name, self.clock.now, closes_at, offered, bundles=bundles)
+        swaps = self.swap_calls()
+        rec = AuctionRecord(
+            self._auction_seq, self.name, self.clock.now, closes_at, offered, bundles=bundles, swaps=swaps
+        )
         self.auction = rec
         if announce:
             call = CallForBids(
-                rec.auction, self.name, offered, closes_at, self.bid_limit(), bundles, self.bundle_size()
+                rec.auction, self.name, offered, closes_at, self.bid_limit(), bundles, self.bundle_size(), swaps
             )
             for peer in self.team.peers(self.name):
                 if peer not in self.down:
@@ -324,6 +329,10 @@ class Trader(StableStorage):
     def bundle_size(self) -> int:
         """The largest bundle of offered tasks a bidder may bid on (``CallForBids.bundle_size``; 0: none)."""
         return 0
+
+    def swap_calls(self) -> bool:
+        """Whether calls invite swap offers (``CallForBids.swaps``; RoboTraders with swap contracts)."""
+        return False
 
     def _close(self, rec: AuctionRecord) -> None:
         if self.auction is not rec:
@@ -351,12 +360,13 @@ class Trader(StableStorage):
         task: str,
         price: float,
         bundle: tuple[str, ...] = (),
-        **flags: bool,
+        **flags: bool | str,
     ) -> Award:
         """Debit ``price``, keep the award in the outbox and send it (resent until answered).
 
         ``rec`` is the auction it clears (``None`` for a give-back, which no auction makes);
-        ``bundle`` the other tasks of a bundle award (one contract with ``task``).
+        ``bundle`` the other tasks of a bundle award (one contract with ``task``); ``flags`` the
+        award's other fields (``mandatory``, ``give_back``, a swap's ``exchange`` and ``answers``).
         """
         self._award_seq += 1
         auction = rec.auction if rec is not None else 0

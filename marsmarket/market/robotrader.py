@@ -17,6 +17,7 @@ from marsmarket.market.ledger import Account
 from marsmarket.market.messages import Award, AwardAck, AwardReject, Bid, CallForBids
 from marsmarket.market.modes import MarketConfig, Mode
 from marsmarket.market.protocol import AuctionRecord
+from marsmarket.market.swaps import best_swap, swap_offers
 from marsmarket.market.traders import MarketTrader
 from marsmarket.market.turns import Sync, Team
 from marsmarket.problem import Problem
@@ -26,8 +27,10 @@ __all__ = ["Prices", "RoboTrader"]
 
 log = logging.getLogger("marsmarket")
 
-#: A bid's prices: singles, then bundles.
-Prices = tuple[tuple[tuple[str, float], ...], tuple[tuple[tuple[str, ...], float], ...]]
+#: A bid's prices: singles, bundles, then swap offers.
+Prices = tuple[
+    tuple[tuple[str, float], ...], tuple[tuple[tuple[str, ...], float], ...], tuple[tuple[str, str, float], ...]
+]
 
 
 class RoboTrader(MarketTrader):
@@ -62,6 +65,7 @@ class RoboTrader(MarketTrader):
         self.jitter = jitter or np.random.default_rng(0)
         self._retry_at = -1.0
         self._open_at: float | None = None
+        self.awaiting: dict[str, tuple[str, str]] = {}  # swap award id -> (buyer, the task it gives back)
 
     def holdings(self) -> tuple[str, ...]:
         tasks = self.problem.tasks
@@ -70,9 +74,17 @@ class RoboTrader(MarketTrader):
     def sell_now(self) -> tuple[str, ...]:
         if not self.mode.robots_auction:
             return ()
-        if self.sync is Sync.ASYNC and not self.wants:
+        if (self.sync is Sync.ASYNC and not self.wants) or self.locked():
             return ()
         return self.holdings()
+
+    def locked(self) -> bool:
+        """Whether a swap of this trader waits for the task it gets back (it then sells, bids and takes
+        nothing else: :mod:`marsmarket.market.swaps`)."""
+        return any(peer not in self.dead for peer, _ in self.awaiting.values())
+
+    def swap_calls(self) -> bool:
+        return self.config.contracts in ("swap", "all")
 
     def take_back(self, award: Award) -> None:
         index = self.problem.task_index
@@ -80,10 +92,11 @@ class RoboTrader(MarketTrader):
             self.scheduler.add_bundle([index[t] for t in award.tasks])
         else:
             self.scheduler.add(index[award.task])
+        self.awaiting.pop(award.award, None)  # a refused swap: nothing comes back
         self.route_changed()
 
     def offer_bundles(self, offer: tuple[str, ...]) -> tuple[tuple[str, ...], ...]:
-        if self.config.contracts != "bundle":
+        if self.config.contracts not in ("bundle", "all"):
             return ()
         return adjacent_pairs(self.holdings(), offer)
 
@@ -109,6 +122,7 @@ class RoboTrader(MarketTrader):
             route=tuple(tasks[i].id for i in self.scheduler.route),
             rejected_awards=tuple(sorted(self.rejected_awards)),
             refuses=tuple(sorted(self.refuses)),
+            awaiting=tuple((a, peer, give) for a, (peer, give) in sorted(self.awaiting.items())),
         )
         return state
 
@@ -121,6 +135,7 @@ class RoboTrader(MarketTrader):
                 self.scheduler.add(index[task])
         self.rejected_awards = set(state["rejected_awards"])
         self.refuses = set(state["refuses"])
+        self.awaiting = {a: (peer, give) for a, peer, give in state.get("awaiting", ())}
 
     def auction_started(self) -> None:
         self.wants = False
@@ -131,28 +146,30 @@ class RoboTrader(MarketTrader):
         now = self.clock.now
         if call.auctioneer == self.name or now > call.closes_at or call.auctioneer in self.dead:
             return
-        if self.sync is Sync.ASYNC and not self._may_bid(call):
+        if (self.sync is Sync.ASYNC and not self._may_bid(call)) or self.locked():
             return
         self.refresh()
         # an auctioneer offers the same tasks turn after turn: while this rover's schedule stays the
         # same (and what it refuses), so does its bid
-        state = (call.tasks, call.best, call.bundles, call.bundle_size, self.scheduler.version, len(self.refuses))
+        state = (
+            call.tasks, call.best, call.bundles, call.bundle_size, call.swaps, self.scheduler.version, len(self.refuses)
+        )  # fmt: skip
         last = self._last_bid.get(call.auctioneer)
         if last is not None and last[0] == state:
             prices = last[1]
         else:
             prices = self._prices(call)
             self._last_bid[call.auctioneer] = (state, prices)
-        singles, bundles = prices
-        if singles or bundles:
-            self.send(call.auctioneer, Bid(call.auction, self.name, singles, bundles))
+        singles, bundles, swaps = prices
+        if singles or bundles or swaps:
+            self.send(call.auctioneer, Bid(call.auction, self.name, singles, bundles, swaps))
 
     def _prices(self, call: CallForBids) -> Prices:
         """Cost + epsilon of each offered task this rover can do (only the lowest ``call.best``), and of
         the bundles: the offered ones, or those it forms from its cheapest tasks when invited."""
         idx = self._indices(call.tasks)
         if not len(idx):
-            return (), ()
+            return (), (), ()
         price = self.scheduler.add_costs(idx) + self.epsilon
         keep = np.flatnonzero(price < np.inf)
         order = keep[np.lexsort((idx[keep], price[keep]))]  # cheapest first, ties by task order
@@ -166,7 +183,8 @@ class RoboTrader(MarketTrader):
         offered = [tuple(index[t] for t in b) for b in call.bundles if all(index.get(t, -1) in able for t in b)]
         if call.bundle_size > 1:
             offered += own_bundles(idx[order].tolist(), call.bundle_size)
-        return singles, bundle_prices(self.scheduler, offered, self.epsilon, ids)
+        swaps = swap_offers(self.problem, self.scheduler, call, self.epsilon, frozenset(self.refuses))
+        return singles, bundle_prices(self.scheduler, offered, self.epsilon, ids), swaps
 
     def _indices(self, offered: tuple[str, ...]) -> np.ndarray:
         """Indices of the offered tasks this rover would bid on (the same offer comes again and
@@ -236,7 +254,10 @@ class RoboTrader(MarketTrader):
 
         The task is re-priced on the current route: if a late award changed
         the route since the bid and the task now costs more than the price
-        minus epsilon, the award is refused (unless it is mandatory).
+        minus epsilon, the award is refused (unless it is mandatory).  A swap
+        proposal is taken by exchanging the task it names for the awarded
+        one, a swap's return award is always taken, and a trader locked on a
+        swap refuses everything else (:mod:`marsmarket.market.swaps`).
         """
         if award.buyer != self.name:
             return
@@ -248,28 +269,56 @@ class RoboTrader(MarketTrader):
             self.refresh()
             index = self.problem.task_index
             js = [index[t] for t in award.tasks]
-            if award.bundle:  # one contract: re-priced, taken or refused whole
-                cost = self.scheduler.bundle_cost(js)
+            if award.answers:  # the other half of a swap of ours: never refused
+                ok = bool(self.scheduler.add_costs(np.array(js, dtype=np.intp))[0] < np.inf)
+            elif self.locked():
+                ok = False
+            elif award.exchange:  # one contract: give ``exchange`` back, take the task
+                ok = self._exchange_ok(award, js)
             else:
-                cost = float(self.scheduler.add_costs(np.array(js, dtype=np.intp))[0])
-            affordable = cost + self.epsilon <= award.price + 1e-9 * max(1.0, abs(award.price))
-            if award.seller in self.dead or not (affordable or (award.mandatory and cost < np.inf)):
+                if award.bundle:  # one contract: re-priced, taken or refused whole
+                    cost = self.scheduler.bundle_cost(js)
+                else:
+                    cost = float(self.scheduler.add_costs(np.array(js, dtype=np.intp))[0])
+                ok = self._affordable(cost, award.price) or (award.mandatory and cost < np.inf)
+            if not ok or (award.seller in self.dead and not award.answers):
                 self.rejected_awards.add(award.award)
                 self.send(award.seller, reject)
                 return
-            self.seen_awards.add(award.award)
-            if award.bundle:
-                self.scheduler.add_bundle(js)
-            else:
-                self.scheduler.add(js[0])
-            self.account.credit(award.award, award.label, award.seller, award.price)
-            self.change("take", award)
-            self.route_changed()
+            self._take(award, js)
         self.send(award.seller, AwardAck(award.award, self.name, award.seller, award.task))
+
+    def _affordable(self, cost: float, price: float) -> bool:
+        return cost + self.epsilon <= price + 1e-9 * max(1.0, abs(price))
+
+    def _exchange_ok(self, award: Award, js: list[int]) -> bool:
+        """Whether this trader still holds the task a swap proposal wants back and gains by the price."""
+        give = self.problem.task_index.get(award.exchange)
+        if give is None or give not in self.scheduler.route or award.task in self.refuses:
+            return False
+        return self._affordable(float(self.scheduler.exchange_costs(give, np.array(js))[0]), award.price)
+
+    def _take(self, award: Award, js: list[int]) -> None:
+        """Take ``award`` (its tasks ``js``); a swap proposal gives its ``exchange`` back at once."""
+        self.seen_awards.add(award.award)
+        if award.exchange:
+            self.scheduler.exchange(self.problem.task_index[award.exchange], js[0])
+        elif award.bundle:
+            self.scheduler.add_bundle(js)
+        else:
+            self.scheduler.add(js[0])
+        self.account.credit(award.award, award.label, award.seller, award.price)
+        if award.answers:  # ownership changed here outside our turn: our next turn is not quiet
+            self.awaiting.pop(award.answers, None)
+            self.dirty = True
+        self.change("take", award)
+        if award.exchange:  # the return award, kept in our outbox until the proposer has it
+            self.send_award(None, award.seller, award.exchange, 0.0, mandatory=True, answers=award.award)
+        self.route_changed()
 
     # ------------------------------------------------------------ selling
     def clear(self, rec: AuctionRecord) -> None:
-        """Sell at most one task: the most profitable bid below its reserve."""
+        """Sell at most one contract: the most profitable single, bundle or swap bid below its reserve."""
         self.refresh()
         index = self.problem.task_index
         held = set(self.scheduler.route)
@@ -280,16 +329,41 @@ class RoboTrader(MarketTrader):
             if all(index[t] in held for t in b)
         }
         choice = clear_robotrader(rec.bids, rec.reserves, index, rec.bundle_reserves)
-        if choice is not None:
+        swap = self._best_swap(rec) if rec.swaps else None
+        if swap is not None and choice is not None:
+            _, tasks, price = choice
+            reserve = rec.reserves[tasks[0]] if len(tasks) == 1 else rec.bundle_reserves[tasks]
+            if not swap[4] > reserve - price:
+                swap = None  # the sale gains as much (ties: the sale)
+        if swap is not None:
+            buyer, task, give, price, _ = swap
+            self.scheduler.release(index[task])  # not re-optimised: the route the swap was priced on
+            award = self.send_award(rec, buyer, task, price, exchange=give)
+            self.awaiting[award.award] = (buyer, give)
+        elif choice is not None:
             buyer, tasks, price = choice
             if len(tasks) > 1:
                 self.scheduler.remove_bundle([index[t] for t in tasks])
             else:
                 self.scheduler.remove(index[tasks[0]])
             award = self.send_award(rec, buyer, tasks[0], price, tasks[1:])
-            self.route_changed()
-            if self.sync is Sync.ASYNC:
-                self.wants = True
-                self.clean = False
-                self.local_changes += 1
-            self.observer.on_change(self, "sold", award)
+        else:
+            return
+        self.route_changed()
+        if self.sync is Sync.ASYNC:
+            self.wants = True
+            self.clean = False
+            self.local_changes += 1
+        self.observer.on_change(self, "sold", award)
+
+    def _best_swap(self, rec: AuctionRecord) -> tuple[str, str, str, float, float] | None:
+        """The most profitable swap offered in ``rec``, its own side priced exactly now."""
+        index = self.problem.task_index
+        held = {t for t in rec.offered if index[t] in set(self.scheduler.route)}
+        side: dict[tuple[str, str], float] = {}
+        for bid in rec.bids.values():
+            for task, give, _ in bid.swaps:
+                if task in held and give in index and (task, give) not in side:
+                    cost = self.scheduler.exchange_costs(index[task], np.array([index[give]]))
+                    side[task, give] = float(cost[0])
+        return best_swap(rec.bids, held, side)

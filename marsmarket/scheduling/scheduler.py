@@ -100,6 +100,19 @@ class Scheduler(Protocol):
         """Remove all of ``tasks`` at once."""
         ...
 
+    def exchange_costs(self, out: int, tasks: np.ndarray) -> np.ndarray:
+        """Cost change (s) of splicing held ``out`` out and inserting each of ``tasks`` at its cheapest
+        place in what is left (a swap's side); ``inf`` where infeasible or held, or if ``out`` is not held."""
+        ...
+
+    def exchange(self, out: int, task: int) -> None:
+        """Splice ``out`` out and insert ``task`` where :meth:`exchange_costs` priced it, in one step."""
+        ...
+
+    def release(self, task: int) -> None:
+        """Splice ``task`` out without re-optimising (a swap's proposer, until the other task arrives)."""
+        ...
+
 
 class _RouteScheduler:
     """Shared state and pricing; subclasses decide how to re-optimise."""
@@ -231,6 +244,41 @@ class _RouteScheduler:
         self._held -= gone
         self._blocked[list(gone)] = False
         self._reoptimise(neighbours)  # the splices joined these
+        self._changed()
+
+    def exchange_costs(self, out: int, tasks: np.ndarray) -> np.ndarray:
+        tasks = np.asarray(tasks, dtype=np.intp)
+        if out not in self._held:
+            return np.full(tasks.size, np.inf)
+        rest = [t for t in self._route if t != out]
+        start = self.geo.start_dist[self.rover]
+        cost, _ = insertion_costs(self.geo.problem, self.rover, rest, tasks, start)
+        cost = np.array(cost, dtype=float)
+        cost[self._blocked[tasks]] = np.inf  # incapable, or held (``out`` itself too)
+        return cost - self.removal_saving(out)
+
+    def exchange(self, out: int, task: int) -> None:
+        if task in self._held or not self._capable[task] or out not in self._held:
+            raise ValueError(f"rover {self.rover} cannot exchange task {out} for {task}")
+        pos = self._route.index(out)
+        rest = self._route[:pos] + self._route[pos + 1 :]
+        joined = rest[max(0, pos - 1) : pos + 1]  # the splice joined these
+        start = self.geo.start_dist[self.rover]
+        _, at = insertion_costs(self.geo.problem, self.rover, rest, [task], start)
+        rest.insert(int(at[0]), task)  # exactly where exchange_costs priced it
+        self._route = rest
+        self._held.discard(out)
+        self._held.add(task)
+        self._blocked[out] = False
+        self._blocked[task] = True
+        self._reoptimise([task, *joined])
+        self._changed()
+
+    def release(self, task: int) -> None:
+        pos = self._route.index(task)
+        del self._route[pos]
+        self._held.discard(task)
+        self._blocked[task] = False
         self._changed()
 
     def relocate(self, x: float, y: float) -> None:

@@ -1,0 +1,179 @@
+"""Swap contracts: two rovers exchange one task each, all or nothing, by messages alone.
+
+Not the paper's rules (Goldberg et al. 2003 trade single tasks); swaps are
+Sandholm's (1998) *S-contracts* in his OCSM family, the pairwise case of the
+K-swaps of Zheng and Koenig (IJCAI 2009).  Off by default
+(``MarketConfig.contracts`` ``"swap"`` or ``"all"``).
+
+**Finding a swap.**  A RoboTrader's call for bids lists its tasks in its
+route's order and, with swaps on, sets ``CallForBids.swaps``: that is all a
+peer learns of its route.  Each bidder B prices, for every offered task t
+and every task u of its own, its own side exactly, ``d_B(t, u)`` = the cost
+of splicing u out of its route and inserting t at its cheapest place in
+what is left (:meth:`~marsmarket.scheduling.scheduler.Scheduler.exchange_costs`),
+and estimates the auctioneer's side ``d_A(t, u)`` the same way on the route
+the call announced, from that rover's start.  It sends the
+:data:`SWAP_OFFERS` pairs with the lowest ``d_A + d_B + epsilon`` below zero
+as ``Bid.swaps`` entries ``(t, u, d_B + epsilon)``: a bid stays bounded
+whatever the fleet, and a bidder does ``|route A| + |route B|`` insertion
+pricings per call.  The auctioneer prices its own side exactly on its
+current schedule and sells the single most profitable contract of the
+auction: a single task, a bundle, or a swap whose ``price + d_A < 0``, i.e.
+whose exchange lowers the two routes' cost (as the schedulers price it) by
+more than epsilon.
+
+**Committing it** (the argument for "never a task held twice or by nobody,
+and a swap happens whole or not at all", under loss, duplication,
+reordering, delay and crashes with stable storage):
+
+1. *Proposal.*  At clearing the seller A splices t out of its schedule
+   without re-optimising (:meth:`~marsmarket.scheduling.scheduler.Scheduler.release`)
+   and sends an :class:`~marsmarket.market.messages.Award` of t with
+   ``exchange = u``, kept in its outbox and resent until answered, exactly
+   as a single award: t is in one seller's outbox.  A is now *locked* on
+   the swap: it sells nothing, bids nothing and refuses every other award
+   (its schedule stays the route it priced) until u arrives or the award
+   is refused.
+2. *Decision*, at B, once per award id (the first copy decides; copies get
+   the same answer): B refuses (``AwardReject``) if it is locked itself,
+   no longer holds u, or its side now costs more than the price minus
+   epsilon; A then takes t back (an insertion no dearer than where it was
+   spliced out) and unlocks.  Otherwise B, in one step, splices u out,
+   inserts t where it priced it, credits the price, puts a *return award*
+   of u to A (mandatory, price 0, ``answers`` = the proposal's id) in its
+   own outbox, sends it, and acknowledges the proposal.  From that step on
+   t is B's and u is in exactly one seller's outbox (B's), resent until A
+   answers.
+3. *Completion.*  A takes u on the first copy of the return award (it may
+   arrive before the acknowledgement: both are idempotent by award id),
+   never refuses it, unlocks, and acknowledges; B drops it from its outbox
+   on the acknowledgement.
+
+Each step is atomic at one trader, and each task is at every instant held by
+one trader or in one outbox (the ledger differs by exactly the prices in
+flight: A debits the price in step 1, B credits it in step 2).  A refusal
+happens only before B's commit, so either both tasks move or neither.  The
+cost: A's side is ``release`` then ``add`` on the route it priced (the
+splice saving, then the cheapest insertion into what is left, then
+re-optimisation, which never raises the cost), B's is ``exchange`` priced on
+arrival; so the real total drops by more than epsilon, as for every trade.
+
+**Quiescence.**  A passes the token only once the proposal is answered; B's
+return award keeps B's turns busy until A acknowledges it, and A's taking u
+marks A's next turn busy (ownership changed at A outside its turn), so a
+full quiet round still means every trader auctioned its final holdings.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from marsmarket.insertion import insertion_costs
+from marsmarket.market.messages import Bid, CallForBids
+from marsmarket.problem import Problem
+from marsmarket.scheduling.scheduler import Scheduler
+
+__all__ = ["SWAP_OFFERS", "SwapSale", "best_swap", "swap_offers"]
+
+#: Most swap offers in one bid.
+SWAP_OFFERS = 4
+
+#: A swap sale: (buyer, task sold, task taken back, price, profit).
+SwapSale = tuple[str, str, str, float, float]
+
+
+def _auctioneer_side(problem: Problem, rover: int, route: Sequence[int], gives: np.ndarray) -> np.ndarray:
+    """Estimated change of the auctioneer's cost for each (its task at position i, a task of ``gives``)."""
+    start = problem.start_dist[rover]
+    dist, speed = problem.dist, float(problem.speeds[rover])
+    out = np.full((len(route), gives.size), np.inf)
+    able = problem.capable[rover, gives]
+    for i, t in enumerate(route):
+        prev = start if i == 0 else dist[route[i - 1]]
+        saved = prev[t] if i == len(route) - 1 else prev[t] + dist[t, route[i + 1]] - prev[route[i + 1]]
+        rest = [*route[:i], *route[i + 1 :]]
+        ins, _ = insertion_costs(problem, rover, rest, gives, start)
+        out[i] = np.where(able, ins - (saved / speed + problem.durations[t]), np.inf)
+    return out
+
+
+def swap_offers(
+    problem: Problem,
+    scheduler: Scheduler,
+    call: CallForBids,
+    epsilon: float,
+    refuses: frozenset[str] = frozenset(),
+    limit: int = SWAP_OFFERS,
+) -> tuple[tuple[str, str, float], ...]:
+    """A bidder's exchange offers ``(task, give, price)`` for ``call`` (best estimated gain first).
+
+    ``price`` is the exact change of the bidder's cost plus epsilon; the
+    auctioneer's side is estimated on the route the call announced.
+
+    Examples
+    --------
+    >>> from marsmarket.problem import Rover, Task
+    >>> from marsmarket.scheduling.routes import Geometry
+    >>> from marsmarket.scheduling.scheduler import InsertionScheduler
+    >>> p = Problem((Rover("a", 0, 0), Rover("b", 10, 0)), (Task("near-b", 9, 0), Task("near-a", 1, 0)))
+    >>> s = InsertionScheduler(Geometry(p), 1); s.add(1)
+    >>> swap_offers(p, s, CallForBids(1, "a", ("near-b",), 8.0, swaps=True), 0.01)
+    (('near-b', 'near-a', -7.99),)
+    """
+    index = problem.task_index
+    if not call.swaps or call.auctioneer not in problem.rover_index or not scheduler.route:
+        return ()
+    route_a = [index[t] for t in call.tasks if t in index]
+    takes = np.array([j for j in route_a if problem.tasks[j].id not in refuses], dtype=np.intp)
+    gives = np.array(scheduler.route, dtype=np.intp)
+    if not takes.size or len(set(route_a)) != len(route_a):
+        return ()
+    mine = np.stack([scheduler.exchange_costs(int(u), takes) for u in gives], axis=1)  # takes x gives
+    theirs = _auctioneer_side(problem, problem.rover_index[call.auctioneer], route_a, gives)
+    pos = {j: i for i, j in enumerate(route_a)}
+    total = mine + theirs[[pos[int(j)] for j in takes]] + epsilon
+    cand = np.argwhere(total < 0)
+    if not cand.size:
+        return ()
+    keys = [(float(total[i, k]), int(takes[i]), int(gives[k])) for i, k in cand.tolist()]
+    order = sorted(range(len(keys)), key=keys.__getitem__)[:limit]
+    ids = [t.id for t in problem.tasks]
+    return tuple((ids[keys[n][1]], ids[keys[n][2]], float(mine[cand[n][0], cand[n][1]] + epsilon)) for n in order)
+
+
+def best_swap(
+    bids: Mapping[str, Bid],
+    held: set[str],
+    side_cost: Mapping[tuple[str, str], float],
+) -> SwapSale | None:
+    """The most profitable swap offered: ``profit = -(price + d_A) > 0``.
+
+    ``held`` are the auctioneer's offered tasks it still holds; ``side_cost``
+    maps ``(task, give)`` to its own exact side ``d_A`` (missing: not
+    feasible).  Ties: the lower task id, then give, then bidder.
+
+    Examples
+    --------
+    >>> b = {"r2": Bid(1, "r2", (), swaps=(("a", "x", 2.0), ("b", "y", -1.0)))}
+    >>> best_swap(b, {"a", "b"}, {("a", "x"): -5.0, ("b", "y"): 0.5})
+    ('r2', 'a', 'x', 2.0, 3.0)
+    >>> best_swap(b, {"b"}, {("a", "x"): -5.0, ("b", "y"): 0.5}) is None
+    True
+    """
+    best: tuple[float, str, str, str, float] | None = None
+    for bidder in sorted(bids):
+        for task, give, price in bids[bidder].swaps:
+            cost = side_cost.get((task, give))
+            if task not in held or cost is None or not np.isfinite(cost) or not np.isfinite(price):
+                continue
+            profit = -(price + cost)
+            if profit <= 0:
+                continue
+            key = (-profit, task, give, bidder, float(price))
+            if best is None or key < best:
+                best = key
+    if best is None:
+        return None
+    return best[3], best[1], best[2], best[4], -best[0]
