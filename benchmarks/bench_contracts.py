@@ -1,21 +1,27 @@
-"""Benchmark of the bundle contracts (issue 10): quality, time, faults, how often the optimum is reached.
+"""Benchmark of the bundle and swap contracts (issue 10): quality, time, faults, how often the optimum is reached.
 
 A script that measures and prints (never a test).  Usage::
 
     python benchmarks/bench_contracts.py                    # every part, 50 x 6 seeds 0-9
     python benchmarks/bench_contracts.py --skip-faults --skip-tiny
     python benchmarks/bench_contracts.py --large            # also 200 x 10, 3 seeds
+    python benchmarks/bench_contracts.py --variants paper,swap,all --skip-faults --skip-tiny
+    python benchmarks/bench_contracts.py --skip-quality --skip-faults --skip-tiny --neighbourhoods 10
 
 Variants: ``paper`` (the paper's clearing and single-task contracts),
 ``combinatorial`` (OpTrader winner determination over bundle bids),
-``bundle`` (RoboTraders also sell adjacent pairs) and
-``combinatorial+bundle``.  Quality is the gap of OTnorm and OTafter to the
+``bundle`` (RoboTraders also sell adjacent pairs), ``combinatorial+bundle``,
+``swap`` (RoboTraders also exchange one task each with a bidder), ``all``
+(bundles and swaps) and ``combinatorial+all`` (every contract on).  Quality is the gap of OTnorm and OTafter to the
 exact solver's proven optimum (``solvers.solve_exact``; a seed it does not
 prove is reported and left out).  Time is the wall time to quiescence.
 Faults: seeded runs under 30 % loss + 30 % duplication + reordering with
-the invariant monitor (every task held once, bundles all or nothing, every
-contract lowering the real cost by more than epsilon).  Tiny: the share of
-runs that reach the brute-force optimum.
+the invariant monitor (every task held once, bundles and swaps all or
+nothing, every contract lowering the real cost by more than epsilon).  Tiny:
+the share of runs that reach the brute-force optimum.  Neighbourhoods: at
+the paper's OTnorm MAPA 1 outcome, the best gain of any single move, swap,
+3-chain and 3-cycle of single moves (insertion priced, splice removal): what
+swaps and K-swaps could still find there.
 """
 
 from __future__ import annotations
@@ -25,6 +31,8 @@ import math
 import statistics
 import time
 from collections import Counter
+
+import numpy as np
 
 from marsmarket.bus.sim import Faults
 from marsmarket.gap import relative_gap
@@ -38,6 +46,9 @@ VARIANTS = {
     "combinatorial": MarketConfig(clearing="combinatorial"),
     "bundle": MarketConfig(contracts="bundle"),
     "combinatorial+bundle": MarketConfig(clearing="combinatorial", contracts="bundle"),
+    "swap": MarketConfig(contracts="swap"),
+    "all": MarketConfig(contracts="all"),
+    "combinatorial+all": MarketConfig(clearing="combinatorial", contracts="all"),
 }
 MODES = ("otnorm", "otafter")
 
@@ -96,8 +107,9 @@ def _faults(runs: int, rocks: int, rovers: int) -> None:
             stats["rejected"] += res.rejected
         print(
             f"  {name:<21} runs with a violation {bad}/{runs}, not quiescent {stuck}; trades {stats['trades']} "
-            f"(bundles {stats['bundle_trades']}), bundle awards taken {stats['bundle_takes']}, refused "
-            f"{stats['rejected']}, trades not lowering the real cost {stats['trades_not_lowering_travel']} "
+            f"(bundles {stats['bundle_trades']}, swaps {stats['swap_trades']}), bundle awards taken "
+            f"{stats['bundle_takes']}, swaps taken {stats['swap_takes']} and completed {stats['swap_returns']}, "
+            f"refused {stats['rejected']}, trades not lowering the real cost {stats['trades_not_lowering_travel']} "
             f"({time.perf_counter() - t0:.0f} s)",
             flush=True,
         )
@@ -146,6 +158,42 @@ def _segment_moves(seeds: int, longest: int) -> None:
         print(f"  seed {s}: " + ", ".join(f"{n}: {g:+.2f}" for n, g in sorted(best.items())), flush=True)
 
 
+def _neighbourhoods(seeds: int) -> None:
+    from marsmarket.insertion import insertion_costs
+
+    print(
+        "== What swaps and K-swaps could still find at the paper's OTnorm MAPA 1 outcome, 50 x 6: the best gain (s) "
+        "of a single move, a swap, a 3-chain (a->b->c) and a 3-cycle of single moves (insertion priced)"
+    )
+    for s in range(seeds):
+        p = mars(s)
+        res = run_market(p, "otnorm", 1, seed=s)
+        routes = {p.rover_index[k]: [p.task_index[t] for t in seq] for k, seq in res.plan.routes.items()}
+        everything = np.arange(p.n_tasks)
+        ins, rem, ex = {}, {}, {}
+        for k, r in routes.items():
+            cost, _ = insertion_costs(p, k, r, everything)
+            ins[k] = np.where(p.capable[k] & ~np.isin(everything, r), cost, np.inf)
+            for i, t in enumerate(r):
+                rest = r[:i] + r[i + 1 :]
+                rem[k, t] = p.route_cost(k, r) - p.route_cost(k, rest)
+                cost, _ = insertion_costs(p, k, rest, everything)
+                ex[k, t] = np.where(p.capable[k] & ~np.isin(everything, r), cost, np.inf) - rem[k, t]
+        owner = {t: k for k, r in routes.items() for t in r}
+        move = max((rem[a, t] - ins[b][t] for t, a in owner.items() for b in routes if b != a), default=-math.inf)
+        swap = chain = cycle = -math.inf
+        for t, a in owner.items():
+            for u, b in owner.items():
+                if b == a:
+                    continue
+                swap = max(swap, -(ex[a, t][u] + ex[b, u][t]))
+                for c in routes:
+                    if c not in (a, b):
+                        chain = max(chain, rem[a, t] - ex[b, u][t] - ins[c][u])
+                        cycle = max([cycle, *(-(ex[a, t][w] + ex[b, u][t] + ex[c, w][u]) for w in routes[c])])
+        print(f"  seed {s}: move {move:+.2f}, swap {swap:+.2f}, 3-chain {chain:+.2f}, 3-cycle {cycle:+.2f}", flush=True)
+
+
 def main() -> None:
     """Parse the options and run the parts."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -158,7 +206,14 @@ def main() -> None:
     ap.add_argument("--skip-faults", action="store_true")
     ap.add_argument("--skip-tiny", action="store_true")
     ap.add_argument("--segments", type=int, default=0, help="also the segment-move diagnosis on this many seeds")
+    ap.add_argument("--neighbourhoods", type=int, default=0, help="also the swap / K-swap diagnosis on this many seeds")
+    ap.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated variants (paper first)")
     a = ap.parse_args()
+    chosen = a.variants.split(",")
+    if chosen[0] != "paper" or not set(chosen) <= set(VARIANTS):
+        ap.error(f"--variants: paper first, then any of {', '.join(VARIANTS)}")
+    for name in [v for v in VARIANTS if v not in chosen]:
+        del VARIANTS[name]
     if not a.skip_quality:
         _quality(50, 6, a.seeds, a.exact_seconds)
     if a.large:
@@ -169,6 +224,8 @@ def main() -> None:
         _tiny(a.tiny_runs)
     if a.segments:
         _segment_moves(a.segments, 8)
+    if a.neighbourhoods:
+        _neighbourhoods(a.neighbourhoods)
 
 
 if __name__ == "__main__":

@@ -274,3 +274,5 @@ class MarketMachine(RuleBasedStateMachine):
             STATS["runs_with_a_new_epoch"] += 1  # the token was regenerated (or the market woke again)
         if any(r.awards_made for r in s.robots):
             STATS["runs_with_trades"] += 1
+        if self.model.stats["swap_returns"]:
+            STATS["runs_with_swaps"] += 1

@@ -1,0 +1,160 @@
+"""Tests of swap contracts in the market (marsmarket.market.swaps, the traders' swap rules)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from marsmarket.bus.sim import Faults
+from marsmarket.market import MarketConfig, MarketSession
+from marsmarket.market.messages import Award, AwardAck, AwardReject, CallForBids
+from marsmarket.market.swaps import SWAP_OFFERS, swap_offers
+from marsmarket.scenarios import mars
+from marsmarket.scheduling import scheduler as sched
+from verify.invariants import MarketInvariants
+from verify.swap_checks import brute_exchange_cost
+
+SWAP = MarketConfig(contracts="swap")
+#: A field and placement where only a swap improves the plan (found by search, checked below).
+FIELD = mars(2, rocks=4, rovers=2)
+PLACED = {"r1": ["rock-01", "rock-02"], "r2": ["rock-03", "rock-04"]}
+
+
+def test_only_a_swap_improves_the_planted_placement() -> None:
+    """The paper's single trades leave the planted placement dearer than a market with swaps makes it."""
+    paper = MarketSession(FIELD, "otnorm", 1, initial=PLACED).run()
+    mon = MarketInvariants(strict=True)
+    swap = MarketSession(FIELD, "otnorm", 1, config=SWAP, initial=PLACED, monitor=mon).run()
+    assert swap.quiescent and swap.cost() < paper.cost() - 1.0
+    assert mon.stats["swap_takes"] == mon.stats["swap_returns"] == 1 and not mon.violations
+
+
+def test_swap_offers_are_bounded_and_priced_at_the_bidders_exact_exchange_cost() -> None:
+    """Each offer asks the bidder's own exchange cost + epsilon; at most SWAP_OFFERS of them, best first."""
+    s = MarketSession(mars(0, rocks=20, rovers=2), "otnorm", 1, config=SWAP)
+    s.run()
+    a, b = s.robots
+    call = CallForBids(1, a.name, a.holdings(), 1e9, swaps=True)
+    offers = swap_offers(s.problem, b.scheduler, call, 0.5, limit=100)
+    few = swap_offers(s.problem, b.scheduler, call, 0.5)
+    assert len(few) <= SWAP_OFFERS and few == offers[: len(few)]
+    p, kb = s.problem, s.problem.rover_index[b.name]
+    for task, give, price in offers:
+        exact = brute_exchange_cost(p, kb, b.scheduler.route, p.task_index[give], p.task_index[task])
+        assert price == pytest.approx(exact + 0.5, abs=1e-9)
+
+
+def test_a_call_without_the_swap_flag_gets_no_offers() -> None:
+    """Swaps are offered only when the auctioneer invites them (the paper's calls never do)."""
+    s = MarketSession(FIELD, "otnorm", 1, initial=PLACED)
+    a, b = s.robots
+    assert swap_offers(s.problem, b.scheduler, CallForBids(1, a.name, a.holdings(), 9.0), 0.01) == ()
+
+
+def test_a_responder_that_no_longer_holds_the_task_refuses_the_whole_swap() -> None:
+    """A proposal naming a task the responder does not hold is refused: nothing moves, copies refused too."""
+    s = MarketSession(FIELD, "otnorm", 1, config=SWAP, initial=PLACED)
+    b = s.robots[1]
+    sent: list[object] = []
+    b.send = lambda to, msg: sent.append(msg)  # type: ignore[method-assign]
+    before = b.scheduler.route
+    proposal = Award("r1#9", 1, "r1", b.name, "rock-01", 1e6, exchange="rock-02")  # rock-02 is r1's
+    b.on_award(proposal)
+    b.on_award(proposal)
+    assert b.scheduler.route == before and not b.outbox
+    assert [type(m) for m in sent] == [AwardReject, AwardReject]
+
+
+def test_a_responder_takes_a_swap_in_one_step_and_answers_copies_alike() -> None:
+    """Taken: the task given back leaves the route as the other arrives, in one return award; copies are acked."""
+    s = MarketSession(FIELD, "otnorm", 1, config=SWAP, initial=PLACED)
+    b = s.robots[1]
+    sent: list[object] = []
+    b.send = lambda to, msg: sent.append(msg)  # type: ignore[method-assign]
+    index = s.problem.task_index
+    price = float(b.scheduler.exchange_costs(index["rock-03"], np.array([index["rock-01"]]))[0]) + SWAP.epsilon
+    proposal = Award("r1#9", 1, "r1", b.name, "rock-01", price, exchange="rock-03")
+    b.on_award(proposal)
+    b.on_award(proposal)
+    assert sorted(b.holdings()) == ["rock-01", "rock-04"]
+    (back,) = b.outbox.values()
+    assert (back.buyer, back.task, back.mandatory, back.answers, back.price) == ("r1", "rock-03", True, "r1#9", 0.0)
+    assert [type(m) for m in sent] == [Award, AwardAck, AwardAck]
+
+
+def test_a_trader_locked_on_a_swap_sells_bids_and_takes_nothing_else() -> None:
+    """While its swap waits for the task back, a trader offers nothing and refuses other awards; the return
+    award is taken and unlocks it."""
+    s = MarketSession(FIELD, "otnorm", 1, config=SWAP, initial=PLACED)
+    a = s.robots[0]
+    sent: list[object] = []
+    a.send = lambda to, msg: sent.append(msg)  # type: ignore[method-assign]
+    a.scheduler.release(s.problem.task_index["rock-01"])
+    a.awaiting["r1#1"] = ("r2", "rock-03")
+    assert a.locked() and a.sell_now() == ()
+    a.on_award(Award("r2#5", 1, "r2", a.name, "rock-04", 1e6))
+    assert isinstance(sent[-1], AwardReject) and "rock-04" not in a.holdings()
+    a.on_award(Award("r2#6", 0, "r2", a.name, "rock-03", 0.0, mandatory=True, answers="r1#1"))
+    assert isinstance(sent[-1], AwardAck) and "rock-03" in a.holdings() and not a.locked() and a.dirty
+
+
+@pytest.mark.parametrize(("sync", "seed"), [("round-robin", 0), ("round-robin", 1), ("async", 2), ("async", 3)])
+def test_swaps_are_all_or_nothing_under_loss_duplication_and_reordering(sync: str, seed: int) -> None:
+    """30 % loss, 30 % duplication, reordering: every task held once, swaps whole, every trade lowers the cost."""
+    mon = MarketInvariants(strict=True)
+    faults = Faults(loss=0.3, duplicate=0.3, reorder=True, seed=seed)
+    cfg = MarketConfig(contracts="all", sync=sync)
+    res = MarketSession(mars(seed, rocks=14, rovers=3), "otnorm", 3, seed, config=cfg, faults=faults, monitor=mon).run()
+    assert res.quiescent and not res.pending and not mon.violations
+
+
+def test_swaps_are_taken_at_mapa_3_and_every_invariant_holds() -> None:
+    """On a 20 x 4 field at MAPA 3 the market makes swaps; the strict monitor finds nothing."""
+    mon = MarketInvariants(strict=True)
+    res = MarketSession(mars(1, rocks=20, rovers=4), "otnorm", 3, 1, config=SWAP, monitor=mon).run()
+    assert res.quiescent and mon.stats["swap_returns"] > 0 and not mon.violations
+
+
+def test_paper_rules_make_no_swaps() -> None:
+    """With the defaults no call invites swaps, no bid offers one, no award names one."""
+    s = MarketSession(mars(0, rocks=20, rovers=4), "otnorm", 3, keep_records=True)
+    s.run()
+    assert s.records and not any(r.swaps or any(b.swaps for b in r.bids.values()) for r in s.records)
+    assert all(not a.exchange and not a.answers for r in s.records for a in r.awards)
+
+
+def test_a_responder_taking_only_half_a_swap_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A planted scheduler whose exchange only inserts (keeping the task it should give) is caught."""
+
+    def half(self, out, task):  # type: ignore[no-untyped-def]
+        self.add(task)
+
+    monkeypatch.setattr(sched._RouteScheduler, "exchange", half)
+    mon = MarketInvariants()
+    MarketSession(FIELD, "otnorm", 1, config=SWAP, initial=PLACED, monitor=mon).run()
+    assert "swap_split" in {v.kind for v in mon.violations}
+
+
+def test_swap_offers_without_epsilon_are_caught(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Bidders asking less than their exchange cost + epsilon are caught at their bid."""
+    real = sched._RouteScheduler.exchange_costs
+
+    def cheap(self, out, tasks):  # type: ignore[no-untyped-def]
+        return np.asarray(real(self, out, tasks)) - 1.0
+
+    monkeypatch.setattr(sched._RouteScheduler, "exchange_costs", cheap)
+    mon = MarketInvariants()
+    MarketSession(FIELD, "otnorm", 1, config=SWAP, initial=PLACED, monitor=mon).run()
+    assert "bid_price" in {v.kind for v in mon.violations}
+
+
+def test_swap_contracts_run_the_same_over_a_wire_format() -> None:
+    """Over a bus that sends only bytes, swap contracts give the same plan as in process."""
+    from marsmarket.bus.codec import JsonCodec
+    from marsmarket.market.messages import WIRE_TYPES
+
+    p = mars(0, rocks=20, rovers=4)
+    cfg = MarketConfig(contracts="all")
+    plain = MarketSession(p, "otnorm", 3, config=cfg).run()
+    wired = MarketSession(p, "otnorm", 3, config=cfg, codec=JsonCodec(WIRE_TYPES)).run()
+    assert wired.plan == plain.plan and wired.quiescent
