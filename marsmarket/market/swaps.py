@@ -66,14 +66,14 @@ full quiet round still means every trader auctioned its final holdings.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 
 import numpy as np
 
-from marsmarket.insertion import insertion_costs
 from marsmarket.market.messages import Bid, CallForBids
 from marsmarket.problem import Problem
 from marsmarket.scheduling.scheduler import Scheduler
+from marsmarket.scheduling.swaps import exchange_matrix
 
 __all__ = ["SWAP_OFFERS", "SwapSale", "best_swap", "swap_offers"]
 
@@ -82,21 +82,6 @@ SWAP_OFFERS = 4
 
 #: A swap sale: (buyer, task sold, task taken back, price, profit).
 SwapSale = tuple[str, str, str, float, float]
-
-
-def _auctioneer_side(problem: Problem, rover: int, route: Sequence[int], gives: np.ndarray) -> np.ndarray:
-    """Estimated change of the auctioneer's cost for each (its task at position i, a task of ``gives``)."""
-    start = problem.start_dist[rover]
-    dist, speed = problem.dist, float(problem.speeds[rover])
-    out = np.full((len(route), gives.size), np.inf)
-    able = problem.capable[rover, gives]
-    for i, t in enumerate(route):
-        prev = start if i == 0 else dist[route[i - 1]]
-        saved = prev[t] if i == len(route) - 1 else prev[t] + dist[t, route[i + 1]] - prev[route[i + 1]]
-        rest = [*route[:i], *route[i + 1 :]]
-        ins, _ = insertion_costs(problem, rover, rest, gives, start)
-        out[i] = np.where(able, ins - (saved / speed + problem.durations[t]), np.inf)
-    return out
 
 
 def swap_offers(
@@ -130,8 +115,12 @@ def swap_offers(
     gives = np.array(scheduler.route, dtype=np.intp)
     if not takes.size or len(set(route_a)) != len(route_a):
         return ()
-    mine = np.stack([scheduler.exchange_costs(int(u), takes) for u in gives], axis=1)  # takes x gives
-    theirs = _auctioneer_side(problem, problem.rover_index[call.auctioneer], route_a, gives)
+    mine = scheduler.exchange_table(takes).T  # takes x gives, exact
+    ka = problem.rover_index[call.auctioneer]
+    theirs = exchange_matrix(
+        problem.start_dist[ka], problem.dist, route_a, gives, float(problem.speeds[ka]), problem.durations
+    )  # the auctioneer's side, on the route it announced
+    theirs[:, ~problem.capable[ka, gives]] = np.inf
     pos = {j: i for i, j in enumerate(route_a)}
     total = mine + theirs[[pos[int(j)] for j in takes]] + epsilon
     cand = np.argwhere(total < 0)
@@ -157,9 +146,9 @@ def best_swap(
     Examples
     --------
     >>> b = {"r2": Bid(1, "r2", (), swaps=(("a", "x", 2.0), ("b", "y", -1.0)))}
-    >>> best_swap(b, {"a", "b"}, {("a", "x"): -5.0, ("b", "y"): 0.5})
+    >>> best_swap(b, {"a", "b"}, {("a", "x"): -5.0, ("b", "y"): 1.5})
     ('r2', 'a', 'x', 2.0, 3.0)
-    >>> best_swap(b, {"b"}, {("a", "x"): -5.0, ("b", "y"): 0.5}) is None
+    >>> best_swap(b, {"b"}, {("a", "x"): -5.0, ("b", "y"): 1.5}) is None
     True
     """
     best: tuple[float, str, str, str, float] | None = None

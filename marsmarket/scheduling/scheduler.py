@@ -32,6 +32,7 @@ from marsmarket.errors import InputError
 from marsmarket.insertion import insertion_costs
 from marsmarket.scheduling.bundles import best_bundle_insertion, bundle_insertion_costs, bundle_removal_saving
 from marsmarket.scheduling.routes import Geometry, removal_delta
+from marsmarket.scheduling.swaps import exchange_matrix
 from marsmarket.scheduling.whistling import WhistlingParams, whistling
 
 __all__ = ["InsertionScheduler", "Scheduler", "SchedulerSpec", "WhistlingScheduler", "make_scheduler"]
@@ -103,6 +104,10 @@ class Scheduler(Protocol):
     def exchange_costs(self, out: int, tasks: np.ndarray) -> np.ndarray:
         """Cost change (s) of splicing held ``out`` out and inserting each of ``tasks`` at its cheapest
         place in what is left (a swap's side); ``inf`` where infeasible or held, or if ``out`` is not held."""
+        ...
+
+    def exchange_table(self, tasks: np.ndarray) -> np.ndarray:
+        """:meth:`exchange_costs` for every task of the route (rows, in route order) at once."""
         ...
 
     def exchange(self, out: int, task: int) -> None:
@@ -250,12 +255,14 @@ class _RouteScheduler:
         tasks = np.asarray(tasks, dtype=np.intp)
         if out not in self._held:
             return np.full(tasks.size, np.inf)
-        rest = [t for t in self._route if t != out]
+        return self.exchange_table(tasks)[self._route.index(out)]
+
+    def exchange_table(self, tasks: np.ndarray) -> np.ndarray:
+        tasks = np.asarray(tasks, dtype=np.intp)
         start = self.geo.start_dist[self.rover]
-        cost, _ = insertion_costs(self.geo.problem, self.rover, rest, tasks, start)
-        cost = np.array(cost, dtype=float)
-        cost[self._blocked[tasks]] = np.inf  # incapable, or held (``out`` itself too)
-        return cost - self.removal_saving(out)
+        table = exchange_matrix(start, self.geo.dist, self._route, tasks, self._speed, self._durations)
+        table[:, self._blocked[tasks]] = np.inf  # incapable, or held
+        return table
 
     def exchange(self, out: int, task: int) -> None:
         if task in self._held or not self._capable[task] or out not in self._held:

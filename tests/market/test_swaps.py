@@ -137,12 +137,12 @@ def test_a_responder_taking_only_half_a_swap_is_caught(monkeypatch: pytest.Monke
 
 def test_swap_offers_without_epsilon_are_caught(monkeypatch: pytest.MonkeyPatch) -> None:
     """Bidders asking less than their exchange cost + epsilon are caught at their bid."""
-    real = sched._RouteScheduler.exchange_costs
+    real = sched._RouteScheduler.exchange_table
 
-    def cheap(self, out, tasks):  # type: ignore[no-untyped-def]
-        return np.asarray(real(self, out, tasks)) - 1.0
+    def cheap(self, tasks):  # type: ignore[no-untyped-def]
+        return np.asarray(real(self, tasks)) - 1.0
 
-    monkeypatch.setattr(sched._RouteScheduler, "exchange_costs", cheap)
+    monkeypatch.setattr(sched._RouteScheduler, "exchange_table", cheap)
     mon = MarketInvariants()
     MarketSession(FIELD, "otnorm", 1, config=SWAP, initial=PLACED, monitor=mon).run()
     assert "bid_price" in {v.kind for v in mon.violations}
@@ -158,3 +158,17 @@ def test_swap_contracts_run_the_same_over_a_wire_format() -> None:
     plain = MarketSession(p, "otnorm", 3, config=cfg).run()
     wired = MarketSession(p, "otnorm", 3, config=cfg, codec=JsonCodec(WIRE_TYPES)).run()
     assert wired.plan == plain.plan and wired.quiescent
+
+
+def test_the_exchange_table_is_the_brute_force_exchange_cost_of_every_pair() -> None:
+    """Every entry of the one-pass table equals splicing out and trying every gap of the rest."""
+    s = MarketSession(mars(3, rocks=16, rovers=2), "otnorm", 1, config=SWAP)
+    s.run()
+    p = s.problem
+    for r in s.robots:
+        k, route = p.rover_index[r.name], r.scheduler.route
+        others = np.array([j for j in range(p.n_tasks) if j not in route])
+        table = r.scheduler.exchange_table(others)
+        for i, out in enumerate(route):
+            for j, task in enumerate(others.tolist()):
+                assert table[i, j] == pytest.approx(brute_exchange_cost(p, k, route, out, task), abs=1e-9)
