@@ -353,19 +353,24 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
         task: str,
         price: float,
         bundle: tuple[str, ...] = (),
-        **flags: bool | str,
+        *,
+        mandatory: bool = False,
+        give_back: bool = False,
+        exchange: str = "",
+        answers: str = "",
     ) -> Award:
         """Debit ``price``, keep the award in the outbox and send it (resent until answered).
 
-        ``rec`` is the auction it clears (``None`` for a give-back, which no auction makes);
-        ``bundle`` the other tasks of a bundle award (one contract with ``task``); ``flags`` the
-        award's other fields (``mandatory``, ``give_back``, a swap's ``exchange`` and ``answers``).
+        ``rec`` is the auction it clears (``None`` for a give-back or a swap's return award, which
+        no auction makes); ``bundle`` the other tasks of a bundle award (one contract with
+        ``task``); the other fields are the :class:`~marsmarket.market.messages.Award`'s.
         """
         self._award_seq += 1
         auction = rec.auction if rec is not None else 0
         award = Award(
-            f"{self.name}#{self._award_seq}", auction, self.name, buyer, task, float(price), bundle=bundle, **flags
-        )
+            f"{self.name}#{self._award_seq}", auction, self.name, buyer, task, float(price), mandatory, give_back,
+            bundle, exchange, answers,
+        )  # fmt: skip
         self.account.debit(award.award, award.label, buyer, price)
         self.outbox[award.award] = award
         self._tries[award.award] = 0
