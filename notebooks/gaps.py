@@ -351,3 +351,49 @@ for eps in SWEEP_EPSILONS:
 # 0.01 s, explains most of the paper's weaker re-trading (and hence why its
 # OTrand and OTfirst cost more than ours); the paper does not give its
 # epsilon.
+
+# %% [markdown]
+# ## Beyond the paper's contracts: bundles, swaps, combinatorial clearing
+#
+# None of these is the paper's rule (Goldberg et al. 2003 trade single
+# tasks; their Sec. 6 names bundles and a combinatorial exchange as future
+# work); they are off by default and `table1` / `compare` show them in extra
+# rows.  `--clearing combinatorial`: the OpTrader clears bundle bids by exact
+# winner determination (at MAPA 1 the paper's rule).  `--contracts bundle`:
+# RoboTraders also sell pairs of adjacent tasks.  `--contracts swap`: two
+# rovers exchange one task each (Sandholm's 1998 S-contracts), found by the
+# call and the bids alone and committed all or nothing
+# (`marsmarket.market.swaps`).  `all` is bundles and swaps; with
+# `combinatorial` every contract is on.  Gaps of OTnorm to the proven
+# optimum on the fields above.
+
+# %%
+VARIANTS = {
+    "paper": MarketConfig(),
+    "combinatorial": MarketConfig(clearing="combinatorial"),
+    "bundle": MarketConfig(contracts="bundle"),
+    "swap": MarketConfig(contracts="swap"),
+    "all": MarketConfig(contracts="all"),
+    "combinatorial+all": MarketConfig(clearing="combinatorial", contracts="all"),
+}
+contract_gaps = {}
+for name, cfg in VARIANTS.items():
+    for mapa in (1, 3, 6):
+        gaps = []
+        for s in SEEDS:
+            cost = run_market(mars(s, ROCKS, ROVERS), "otnorm", mapa, seed=s, config=cfg).cost()
+            gaps.append(relative_gap(cost, optimum(s, ROCKS, ROVERS)[0]))
+        contract_gaps[name, mapa] = statistics.fmean(gaps)
+print(f"{'OTnorm':<19}" + "".join(f"MAPA {k:<6}" for k in (1, 3, 6)))
+for name in VARIANTS:
+    print(f"{name:<19}" + "".join(f"{100 * contract_gaps[name, k]:>7.2f}%   " for k in (1, 3, 6)))
+
+# %% [markdown]
+# At the paper's scale (`python benchmarks/bench_contracts.py`: 50 rocks, 6
+# rovers, seeds 0-9) the new contracts leave MAPA 1 where it is and close
+# most of the MAPA 3 / 6 gap; see the README for the numbers.  Why not MAPA 1:
+# at the paper's OTnorm MAPA 1 outcome no single move, no swap, no chain of
+# three single moves and no cycle of three lowers the cost
+# (`bench_contracts.py --neighbourhoods 10`, insertion priced); the market
+# there sits in an assignment (whole rovers idle that the optimum uses) that
+# only a large restructuring reaches.
