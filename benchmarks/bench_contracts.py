@@ -158,16 +158,16 @@ def _segment_moves(seeds: int, longest: int) -> None:
         print(f"  seed {s}: " + ", ".join(f"{n}: {g:+.2f}" for n, g in sorted(best.items())), flush=True)
 
 
-def _neighbourhoods(seeds: int) -> None:
+def _neighbourhoods(seeds: int, variant: str = "paper", mapa: int = 1) -> None:
     from marsmarket.insertion import insertion_costs
 
     print(
-        "== What swaps and K-swaps could still find at the paper's OTnorm MAPA 1 outcome, 50 x 6: the best gain (s) "
-        "of a single move, a swap, a 3-chain (a->b->c) and a 3-cycle of single moves (insertion priced)"
+        f"== What swaps and K-swaps could still find at the {variant} OTnorm MAPA {mapa} outcome, 50 x 6: the best "
+        "gain (s) of a single move, a swap, a 3-chain (a->b->c) and a 3-cycle of single moves (insertion priced)"
     )
     for s in range(seeds):
         p = mars(s)
-        res = run_market(p, "otnorm", 1, seed=s)
+        res = run_market(p, "otnorm", mapa, seed=s, config=VARIANTS[variant])
         routes = {p.rover_index[k]: [p.task_index[t] for t in seq] for k, seq in res.plan.routes.items()}
         everything = np.arange(p.n_tasks)
         ins, rem, ex = {}, {}, {}
@@ -207,6 +207,7 @@ def main() -> None:
     ap.add_argument("--skip-tiny", action="store_true")
     ap.add_argument("--segments", type=int, default=0, help="also the segment-move diagnosis on this many seeds")
     ap.add_argument("--neighbourhoods", type=int, default=0, help="also the swap / K-swap diagnosis on this many seeds")
+    ap.add_argument("--at", default="paper:1", help="the variant and MAPA the diagnosis looks at (paper:1)")
     ap.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated variants (paper first)")
     a = ap.parse_args()
     chosen = a.variants.split(",")
@@ -225,7 +226,8 @@ def main() -> None:
     if a.segments:
         _segment_moves(a.segments, 8)
     if a.neighbourhoods:
-        _neighbourhoods(a.neighbourhoods)
+        variant, mapa = a.at.split(":")
+        _neighbourhoods(a.neighbourhoods, variant, int(mapa))
 
 
 if __name__ == "__main__":
