@@ -53,11 +53,12 @@ from marsmarket.market.result import MarketMonitor, MarketResult
 from marsmarket.market.robotrader import RoboTrader
 from marsmarket.market.turns import OPTRADER, Sync
 from marsmarket.problem import Problem
-from verify.bundle_checks import brute_bundle_cost, bundle_bid_violations, bundle_move_violations
+from verify.bundle_checks import bundle_bid_violations, bundle_move_violations
 from verify.plans import check_plan
 from verify.quiescence import QuiescenceBound, quiescence_bound
+from verify.robot_clearing import RobotClearingChecks
 from verify.state import capability_violations, ledger_violations, ownership_violations, pending_awards
-from verify.swap_checks import brute_exchange_cost, swap_bid_violations, swap_sale_violations, swap_take_violations
+from verify.swap_checks import swap_bid_violations, swap_take_violations
 from verify.violations import InvariantViolation, Violation
 
 if TYPE_CHECKING:
@@ -100,7 +101,7 @@ def insertion_costs(problem: Problem, rover: int, route: tuple[int, ...], tasks:
     return out
 
 
-class MarketInvariants(MarketMonitor):
+class MarketInvariants(RobotClearingChecks, MarketMonitor):
     """Checks the market protocol after every message and at the end.
 
     Parameters
@@ -396,69 +397,6 @@ class MarketInvariants(MarketMonitor):
         tasks = [t for a in rec.awards for t in a.tasks]
         if len(set(tasks)) != len(tasks):
             self._report("award", f"OpTrader auction {rec.auction} awarded a task twice")
-
-    def _close_robotrader(self, session: MarketSession, rec: AuctionRecord) -> None:
-        p, seller = session.problem, rec.auctioneer
-        if len(rec.awards) > 1:
-            self._report(
-                "robot_awards", f"{seller!r} sold {len(rec.awards)} tasks in auction {rec.auction} (at most 1)"
-            )
-        before = self._routes[seller]
-        k = p.rover_index[seller]
-        for a in rec.awards:
-            self.stats["trades"] += 1
-            self.stats["bundle_trades"] += bool(a.bundle)
-            js = [p.task_index[t] for t in a.tasks]
-            after = tuple(session.traders[seller].scheduler.route)  # type: ignore[attr-defined]
-            if a.exchange:  # a swap: the seller's side recomputed, the buyer's as it quoted it
-                self.stats["swap_trades"] += 1
-                kb, routes = p.rover_index[a.buyer], self._calls.get((seller, rec.auction, a.buyer), (None, []))[1]
-                u = p.task_index.get(a.exchange, -1)
-                quoted = [brute_exchange_cost(p, kb, r, u, js[0]) for r in routes]
-                self._extend(swap_sale_violations(p, a, before, after, quoted, session.config.epsilon))
-                self._trade_part(
-                    session, a, self._travel(session, seller, after) - self._travel(session, seller, before)
-                )
-                continue
-            if not set(js) <= set(before):
-                self._report("award", f"{seller!r} sold task(s) {a.label!r} it did not hold", a.task, seller)
-                continue
-            if a.bundle and a.tasks not in rec.bundles:
-                self._report("award", f"{seller!r} sold bundle {a.label!r} it did not offer", a.task, seller)
-            saving = p.route_cost(k, list(before)) - p.route_cost(k, [i for i in before if i not in js])
-            reserve = rec.bundle_reserves.get(a.tasks, -math.inf) if a.bundle else rec.reserves.get(a.task, -math.inf)
-            if abs(reserve - saving) > _tol(saving):
-                self._report(
-                    "reserve",
-                    f"{seller!r} recorded reserve {reserve} for {a.task!r}, splice saving is {saving}",
-                    a.task,
-                    seller,
-                )
-            if not (a.price < reserve and a.price < saving + _tol(saving)):
-                self._report(
-                    "reserve", f"{seller!r} sold {a.task!r} at {a.price} >= its reserve {saving:.9g}", a.task, seller
-                )
-            eps = session.config.epsilon
-            key = (rec.auctioneer, rec.auction, a.buyer)
-            if a.bundle:  # the buyer's price for all of it, on a route it had when called
-                kb = p.rover_index[a.buyer]
-                quoted = [brute_bundle_cost(p, kb, r, js) for r in self._calls.get(key, (None, []))[1]]
-            else:
-                quoted = [q[a.task] for q in self._quotes.get(key, []) if a.task in q]
-            match = [c for c in quoted if abs(c + eps - a.price) <= _tol(c)]
-            if not match:
-                self._report(
-                    "epsilon", f"trade {a.award}: price {a.price} is no quote of {a.buyer!r} + epsilon", a.task
-                )
-            elif saving - match[0] <= eps - _tol(eps):
-                self._report(
-                    "epsilon",
-                    f"trade {a.award} of {a.task!r} lowers the estimated cost by {saving - match[0]:.9g} s "
-                    f"<= epsilon {eps:g}",
-                    a.task,
-                    a.buyer,
-                )
-            self._trade_part(session, a, self._travel(session, seller, after) - self._travel(session, seller, before))
 
     def on_end(self, session: MarketSession, result: MarketResult) -> None:
         """Final state: ledger, quiescence, plan; and the fault-free bounds."""

@@ -158,17 +158,3 @@ def test_swap_contracts_run_the_same_over_a_wire_format() -> None:
     plain = MarketSession(p, "otnorm", 3, config=cfg).run()
     wired = MarketSession(p, "otnorm", 3, config=cfg, codec=JsonCodec(WIRE_TYPES)).run()
     assert wired.plan == plain.plan and wired.quiescent
-
-
-def test_the_exchange_table_is_the_brute_force_exchange_cost_of_every_pair() -> None:
-    """Every entry of the one-pass table equals splicing out and trying every gap of the rest."""
-    s = MarketSession(mars(3, rocks=16, rovers=2), "otnorm", 1, config=SWAP)
-    s.run()
-    p = s.problem
-    for r in s.robots:
-        k, route = p.rover_index[r.name], r.scheduler.route
-        others = np.array([j for j in range(p.n_tasks) if j not in route])
-        table = r.scheduler.exchange_table(others)
-        for i, out in enumerate(route):
-            for j, task in enumerate(others.tolist()):
-                assert table[i, j] == pytest.approx(brute_exchange_cost(p, k, route, out, task), abs=1e-9)

@@ -1,0 +1,34 @@
+"""Tests of the swap checks (verify.swap_checks): brute-force prices, invited offers, both halves together."""
+
+from __future__ import annotations
+
+from marsmarket.market.messages import Award, Bid, CallForBids
+from marsmarket.problem import Problem, Rover, Task
+from verify.swap_checks import brute_exchange_cost, swap_bid_violations, swap_take_violations
+
+P = Problem((Rover("a", 0, 0), Rover("b", 10, 0)), (Task("t", 9, 0), Task("u", 1, 0), Task("v", 5, 5)))
+
+
+def test_the_exchange_cost_is_the_splice_and_the_best_gap_of_the_rest() -> None:
+    """Giving u (1 m away) for t (9 m away) costs rover a 8 s; a task not held cannot be given."""
+    assert brute_exchange_cost(P, 0, [1], 1, 0) == 8.0
+    assert brute_exchange_cost(P, 0, [1], 2, 0) == float("inf")
+
+
+def test_offers_to_a_call_that_invited_none_are_caught() -> None:
+    """Swap offers answer only calls with the swap flag, each at the exact exchange cost + epsilon."""
+    bid = Bid(1, "b", (), swaps=(("u", "t", 8.0 + 0.01),))  # b: 1 m to t, then 9 m to u
+    assert swap_bid_violations(P, CallForBids(1, "a", ("u",), 8.0), bid, [(0,)], 0.01)[0].kind == "swap_bid"
+    assert swap_bid_violations(P, CallForBids(1, "a", ("u",), 8.0, swaps=True), bid, [(0,)], 0.01) == []
+    cheap = Bid(1, "b", (), swaps=(("u", "t", 7.0),))
+    found = swap_bid_violations(P, CallForBids(1, "a", ("u",), 8.0, swaps=True), cheap, [(0,)], 0.01)
+    assert [v.kind for v in found] == ["bid_price"]
+
+
+def test_a_swap_taken_without_giving_back_or_without_its_return_award_is_caught() -> None:
+    """Both halves at the responder in one step: the task given back leaves and a return award carries it."""
+    proposal = Award("a#1", 1, "a", "b", "u", -7.99, exchange="t")
+    back = Award("b#1", 0, "b", "a", "t", 0.0, mandatory=True, answers="a#1")
+    assert swap_take_violations(P, proposal, (0,), (1,), back) == []
+    assert {v.kind for v in swap_take_violations(P, proposal, (0,), (0, 1), back)} == {"swap_split"}
+    assert [v.kind for v in swap_take_violations(P, proposal, (0,), (1,), None)] == ["swap_split"]
