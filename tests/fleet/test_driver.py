@@ -181,3 +181,14 @@ def test_a_marsmarket_folder_in_the_working_directory_does_not_replace_the_agent
     code, out = _json(capsys, "fleet", *SMALL, "--seed", "1")
     assert code == 0 and out["quiescent"] and not out["unallocated"]
     _gone(out)
+
+
+def test_swap_contracts_end_with_the_sim_plan_over_zenoh(capsys: pytest.CaptureFixture[str]) -> None:
+    """--contracts swap reaches every process: the Zenoh fleet ends with the in-process plan (a field with swaps)."""
+    argv = ["--rocks", "8", "--rovers", "3", "--mapa", "3", "--seed", "3", "--contracts", "swap"]
+    code, fleet = _json(capsys, "fleet", *argv, "--auction-seconds", "0.1", "--timeout", "120")
+    assert code == 0 and fleet["quiescent"] and fleet["contracts"] == "swap"
+    _, sim = _json(capsys, "run", *argv)
+    _, paper = _json(capsys, "run", *argv[:-2])
+    assert fleet["routes"] == sim["routes"] != paper["routes"] and fleet["rejected_messages"] == 0
+    _gone(fleet)
