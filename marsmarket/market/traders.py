@@ -101,7 +101,12 @@ class MarketTrader(Trader):
 
     # ------------------------------------------------------------ start
     def start(self) -> None:
-        """The market opens: the first holder starts the token; ring members arm their watchdogs."""
+        """The market opens: the first holder starts the token; ring members arm their watchdogs.
+
+        The watchdog measures silence from now: time that passed before the
+        market opened is no sign of a lost token.
+        """
+        self.last_sign = self.clock.now
         if self.name == self.rules.first():
             self.start_token(self.new_epoch())
         if self.sync is Sync.ROUND_ROBIN and self.name not in self.rules.ring:
