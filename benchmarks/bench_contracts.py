@@ -90,6 +90,25 @@ def _quality(rocks: int, rovers: int, seeds: int, limit: float, modes: tuple[str
             print(f"  MAPA {mapa} {name:<21} " + "; ".join(cells), flush=True)
 
 
+def _timing(seeds: int, repeats: int) -> None:
+    print(f"== Wall time to quiescence, 50 x 6 OTnorm, seeds 0-{seeds - 1} x {repeats}, the variants interleaved "
+          "(so a load change hits all alike): median, and its ratio to the paper's rules'")  # fmt: skip
+    for mapa in (1, 3, 6):
+        times: dict[str, list[float]] = {name: [] for name in VARIANTS}
+        for _ in range(repeats):
+            for s in range(seeds):
+                p = mars(s)
+                for name, cfg in VARIANTS.items():
+                    t0 = time.perf_counter()
+                    run_market(p, "otnorm", mapa, seed=s, config=cfg)
+                    times[name].append(time.perf_counter() - t0)
+        base = statistics.median(times["paper"])
+        cells = [
+            f"{n} {1000 * statistics.median(t):.0f} ms ({statistics.median(t) / base:.2f}x)" for n, t in times.items()
+        ]
+        print(f"  MAPA {mapa}: " + ", ".join(cells), flush=True)
+
+
 def _faults(runs: int, rocks: int, rovers: int) -> None:
     print(f"== Faults: {runs} seeded runs per variant, {rocks} x {rovers}, OTnorm MAPA 1/3/6 in turn, "
           "30% loss + 30% duplication + reordering, invariant monitor on every message")  # fmt: skip
@@ -207,6 +226,9 @@ def main() -> None:
     ap.add_argument("--skip-tiny", action="store_true")
     ap.add_argument("--segments", type=int, default=0, help="also the segment-move diagnosis on this many seeds")
     ap.add_argument("--neighbourhoods", type=int, default=0, help="also the swap / K-swap diagnosis on this many seeds")
+    ap.add_argument(
+        "--timing", type=int, default=0, help="also the interleaved wall-time comparison, this many repeats"
+    )
     ap.add_argument("--at", default="paper:1", help="the variant and MAPA the diagnosis looks at (paper:1)")
     ap.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated variants (paper first)")
     a = ap.parse_args()
@@ -225,6 +247,8 @@ def main() -> None:
         _tiny(a.tiny_runs)
     if a.segments:
         _segment_moves(a.segments, 8)
+    if a.timing:
+        _timing(a.seeds, a.timing)
     if a.neighbourhoods:
         variant, mapa = a.at.split(":")
         _neighbourhoods(a.neighbourhoods, variant, int(mapa))
