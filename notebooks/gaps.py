@@ -390,10 +390,13 @@ for name in VARIANTS:
 
 # %% [markdown]
 # At the paper's scale (`python benchmarks/bench_contracts.py`: 50 rocks, 6
-# rovers, seeds 0-9) the new contracts leave MAPA 1 where it is and close
-# most of the MAPA 3 / 6 gap; see the README for the numbers.  Why not MAPA 1:
+# rovers, seeds 0-9) the new contracts leave MAPA 1 where it is (1.37%
+# paper, 1.37% swap, 1.45% all) and shrink the MAPA 3 / 6 gaps (3.49% /
+# 6.56% paper, 1.71% / 2.52% with bundles and swaps); the README has the
+# rest.  Why not MAPA 1:
 # at the paper's OTnorm MAPA 1 outcome no single move, no swap, no chain of
-# three single moves and no cycle of three lowers the cost
-# (`bench_contracts.py --neighbourhoods 10`, insertion priced); the market
-# there sits in an assignment (whole rovers idle that the optimum uses) that
-# only a large restructuring reaches.
+# three single moves and no cycle of three lowers the cost on any of the 10
+# fields (`bench_contracts.py --neighbourhoods 10`, insertion priced): the
+# market sits in an assignment that only larger restructurings reach (on
+# field 0 it uses 3 rovers, 27, 21 and 2 rocks; the optimum uses 4, with
+# 10-17 rocks each).
