@@ -158,3 +158,15 @@ def test_swap_contracts_run_the_same_over_a_wire_format() -> None:
     plain = MarketSession(p, "otnorm", 3, config=cfg).run()
     wired = MarketSession(p, "otnorm", 3, config=cfg, codec=JsonCodec(WIRE_TYPES)).run()
     assert wired.plan == plain.plan and wired.quiescent
+
+
+def test_a_lock_survives_a_journal_round_trip() -> None:
+    """What a proposer waits for is stable storage: a trader recovered from its journal is still locked."""
+    s = MarketSession(FIELD, "otnorm", 1, config=SWAP, initial=PLACED)
+    a = s.robots[0]
+    a.scheduler.release(s.problem.task_index["rock-01"])
+    a.awaiting["r1#1"] = ("r2", "rock-03")
+    fresh = MarketSession(FIELD, "otnorm", 1, config=SWAP).robots[0]
+    fresh.recover(a.stable())
+    assert fresh.awaiting == {"r1#1": ("r2", "rock-03")} and fresh.locked()
+    assert sorted(fresh.holdings()) == ["rock-02"]
