@@ -72,3 +72,13 @@ def test_new_contracts_get_extra_rows_and_the_paper_rows_keep_the_paper_rules() 
     extra = both[len(plain) :]
     assert [(r.variant, r.mode) for r in extra] == [("combinatorial", "otnorm")]  # otrand awards without bids
     assert extra[0].paper is None and "otnorm+C" in format_table1(both)
+
+
+def test_swap_contracts_get_extra_rows_where_robots_trade() -> None:
+    """--contracts swap: the paper's rows first and unchanged, then +S rows only in modes where rovers auction."""
+    cells = [("nrta", 3), ("otnorm", 3)]
+    plain = run_table1(trials=1, rocks=8, rovers=3, cells=cells)
+    swap = run_table1(trials=1, rocks=8, rovers=3, cells=cells, config=MarketConfig(contracts="swap"))
+    assert [r.to_json() for r in swap[: len(plain)]] == [r.to_json() for r in plain]
+    assert [(r.variant, r.mode) for r in swap[len(plain) :]] == [("swap", "otnorm")]
+    assert "otnorm+S" in format_table1(swap)
