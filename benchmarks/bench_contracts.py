@@ -213,6 +213,29 @@ def _neighbourhoods(seeds: int, variant: str = "paper", mapa: int = 1) -> None:
         print(f"  seed {s}: move {move:+.2f}, swap {swap:+.2f}, 3-chain {chain:+.2f}, 3-cycle {cycle:+.2f}", flush=True)
 
 
+def _gap_split(seeds: int, limit: float) -> None:
+    from marsmarket.problem import Problem
+    from solvers import solve_exact
+
+    print("== The paper's OTnorm MAPA 1 gap, 50 x 6, split: sequencing (each market route against its own proven "
+          "optimal order) and assignment (the rest, to the proven optimum)")  # fmt: skip
+    for s in range(seeds):
+        p = mars(s)
+        res = run_market(p, "otnorm", 1, seed=s)
+        opt = _optimum(50, 6, s, limit)
+        if opt is None:
+            print(f"  seed {s}: optimum not proven", flush=True)
+            continue
+        ordered = 0.0
+        for rover, route in res.plan.routes.items():
+            if route:
+                one = Problem((p.rovers[p.rover_index[rover]],), tuple(p.tasks[p.task_index[t]] for t in route))
+                ordered += float(solve_exact(one, objective="minsum", time_limit=limit).objective or math.nan)
+        gap, seq = (res.cost() - opt) / opt, (res.cost() - ordered) / opt
+        print(f"  seed {s}: gap {100 * gap:.2f}% = sequencing {100 * seq:.2f}% + assignment {100 * (gap - seq):.2f}%",
+              flush=True)  # fmt: skip
+
+
 def main() -> None:
     """Parse the options and run the parts."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -229,6 +252,7 @@ def main() -> None:
     ap.add_argument(
         "--timing", type=int, default=0, help="also the interleaved wall-time comparison, this many repeats"
     )
+    ap.add_argument("--split", type=int, default=0, help="also the MAPA 1 gap split (sequencing, assignment)")
     ap.add_argument("--at", default="paper:1", help="the variant and MAPA the diagnosis looks at (paper:1)")
     ap.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated variants (paper first)")
     a = ap.parse_args()
@@ -247,6 +271,8 @@ def main() -> None:
         _tiny(a.tiny_runs)
     if a.segments:
         _segment_moves(a.segments, 8)
+    if a.split:
+        _gap_split(a.split, a.exact_seconds)
     if a.timing:
         _timing(a.seeds, a.timing)
     if a.neighbourhoods:
