@@ -15,10 +15,11 @@ and estimates the auctioneer's side ``d_A(t, u)`` the same way on the route
 the call announced, from that rover's start.  It sends the
 :data:`SWAP_OFFERS` pairs with the lowest ``d_A + d_B + epsilon`` below zero
 as ``Bid.swaps`` entries ``(t, u, d_B + epsilon)``: a bid stays bounded
-whatever the fleet, and a bidder does ``|route A| + |route B|`` insertion
-pricings per call.  The auctioneer prices its own side exactly on its
-current schedule and sells the single most profitable contract of the
-auction: a single task, a bundle, or a swap whose ``price + d_A < 0``, i.e.
+whatever the fleet, and a bidder prices both sides of every pair in two
+one-pass tables of ``|route A| x |route B|``
+(:func:`~marsmarket.scheduling.swaps.exchange_matrix`).  The auctioneer
+prices its own side exactly on its current schedule and sells the single
+most profitable contract of the auction: a single task, a bundle, or a swap whose ``price + d_A < 0``, i.e.
 whose exchange lowers the two routes' cost (as the schedulers price it) by
 more than epsilon.
 
