@@ -19,9 +19,9 @@ whatever the fleet, and a bidder prices both sides of every pair in two
 one-pass tables of ``|route A| x |route B|``
 (:func:`~marsmarket.scheduling.swaps.exchange_matrix`).  The auctioneer
 prices its own side exactly on its current schedule and sells the single
-most profitable contract of the auction: a single task, a bundle, or a swap whose ``price + d_A < 0``, i.e.
-whose exchange lowers the two routes' cost (as the schedulers price it) by
-more than epsilon.
+most profitable contract of the auction: a single task, a bundle, or a
+swap whose ``price + d_A < 0``, i.e. whose exchange lowers the two routes'
+cost (as the schedulers price it) by more than epsilon.
 
 **Committing it** (the argument for "never a task held twice or by nobody,
 and a swap happens whole or not at all", under loss, duplication,
