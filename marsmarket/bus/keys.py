@@ -95,8 +95,9 @@ def write_team(directory: str | os.PathLike[str], agents: Sequence[str], scenari
 def load_team(path: str | os.PathLike[str]) -> Team:
     """The team file's members: agent id -> public key (bad input names the file and field)."""
     name = os.fspath(path)
+    data = read_input(name, limit=1 << 20)  # a missing file or a directory is said as such
     try:
-        doc = json.loads(read_input(name, limit=1 << 20).decode("utf-8"))
+        doc = json.loads(data.decode("utf-8"))
     except (UnicodeDecodeError, ValueError):
         raise InputError("not a JSON team file", file=str(name)) from None
     if not isinstance(doc, dict) or doc.get("format") != _FORMAT or doc.get("version") != 1:

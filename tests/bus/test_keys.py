@@ -52,3 +52,11 @@ def test_bad_team_files_name_the_field(tmp_path: Path, doc: dict[str, object], f
     with pytest.raises(InputError) as err:
         load_team(path)
     assert err.value.field == field
+
+
+def test_a_missing_team_file_or_a_directory_is_said_as_such(tmp_path: Path) -> None:
+    """A team path that does not exist or is a directory is named for that, not as a file of bad JSON."""
+    with pytest.raises(InputError, match="file not found"):
+        load_team(tmp_path / "nosuch.json")
+    with pytest.raises(InputError, match="is a directory"):
+        load_team(tmp_path)
