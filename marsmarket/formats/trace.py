@@ -234,7 +234,9 @@ def parse_trace(lines: Sequence[str], file: str | None = None) -> TraceFile:
             last = _check_event(obj, n, last)
             if obj["event"] == "end":
                 count = obj.get("events")
-                if count != len(events) or isinstance(count, bool):
+                if not isinstance(count, int) or isinstance(count, bool):
+                    raise InputError(f"'events' must be an integer count, got {count!r}", field=f"line {n}")
+                if count != len(events):
                     raise InputError(
                         f"the end record counts {count!r} events, the file has {len(events)}", field=f"line {n}"
                     )

@@ -70,11 +70,13 @@ def test_a_written_trace_ends_with_its_end_record_and_any_cut_loses_it() -> None
     ("tail", "message"),
     [
         (['{"t":1,"seq":1,"event":"end","events":0}'], "line 3: the end record counts 0 events, the file has 1"),
-        (['{"t":1,"seq":1,"event":"end","events":true}'], "the end record counts True events"),
+        (['{"t":1,"seq":1,"event":"end","events":true}'], "line 3: 'events' must be an integer count, got True"),
+        (['{"t":1,"seq":1,"event":"end","events":1.0}'], "line 3: 'events' must be an integer count, got 1.0"),
+        (['{"t":1,"seq":1,"event":"end"}'], "line 3: 'events' must be an integer count, got None"),
         (['{"t":1,"seq":1,"event":"end","events":1}', '{"t":2,"seq":2,"event":"x"}'], "line 4: an event after the end"),
     ],
 )
 def test_a_wrong_or_misplaced_end_record_is_refused(tail: list[str], message: str) -> None:
-    """An end record must count the events before it and be the last line."""
+    """An end record must count the events before it (an integer) and be the last line."""
     with pytest.raises(InputError, match=message.replace("(", r"\(")):
         parse_trace([HEAD, '{"t":1,"seq":0,"event":"x"}', *tail], "t.jsonl")
