@@ -62,6 +62,59 @@ def _sim(args: argparse.Namespace, problem: Any, config: Any) -> dict[str, Any]:
     return out
 
 
+def _check_faults(faults: list[Any], names: set[str]) -> None:
+    """Refuse faults that name no rover or cannot happen in order (a second kill, a restart of a live rover,
+    overlapping pauses) before any process starts."""
+    from marsmarket.errors import InputError
+
+    for f in faults:
+        if f.rover not in names:
+            raise InputError(f"unknown rover id {f.rover!r}", field=f"--{f.kind}")
+    for rover in sorted({f.rover for f in faults}):
+        dead, paused_until, last_kill = False, -1.0, -1.0
+        order = {"kill": 0, "restart": 1, "pause": 2}  # same time: the kill first, so a restart at it is refused
+        for f in sorted((f for f in faults if f.rover == rover), key=lambda f: (f.at, order[f.kind])):
+            if f.kind == "kill" and dead:
+                raise InputError(f"{rover} is killed again at {f.at:g} with no --restart before it", field="--kill")
+            if f.kind == "restart" and (not dead or f.at <= last_kill):
+                why = "is not killed before it" if not dead else "is killed at that same time"
+                raise InputError(f"{rover}@{f.at:g}: the rover {why} (--kill {rover}@T, T < {f.at:g})",
+                                 field="--restart")  # fmt: skip
+            if f.kind == "pause" and f.at < paused_until:
+                raise InputError(f"{rover}@{f.at:g}: overlaps its pause until {paused_until:g}", field="--pause")
+            if f.kind == "kill":
+                dead, last_kill = True, f.at
+            elif f.kind == "restart":
+                dead = False
+            else:
+                paused_until = f.at + f.duration
+
+
+def _check_team(team_dir: str | None, tls: str | None, rovers: list[str]) -> None:
+    """Refuse a ``--team`` directory without the team file or an agent's key, or a ``--tls`` directory missing a
+    file, before any process starts (each would fail on its own, and the fleet wait for it)."""
+    from marsmarket.bus.keys import TEAM_FILE, key_filename, load_private_key, load_team
+    from marsmarket.errors import InputError
+    from marsmarket.market.turns import OPTRADER
+
+    if tls is not None:
+        from marsmarket.bus.zenoh import TLS_FILES
+
+        for name in TLS_FILES:
+            if not os.path.isfile(os.path.join(tls, name)):
+                raise InputError(f"missing {name} (a --tls directory holds {', '.join(TLS_FILES)})", file=tls)
+    if team_dir is None:
+        return
+    if not os.path.isdir(team_dir):
+        raise InputError("not a directory (marsmarket keys writes one)", field="--team", file=team_dir)
+    team = load_team(os.path.join(team_dir, TEAM_FILE))
+    for agent in [OPTRADER, *rovers]:
+        if agent not in team:
+            raise InputError(f"has no member {agent!r} (a team of another scenario?)", field="members",
+                             file=os.path.join(team_dir, TEAM_FILE))  # fmt: skip
+        load_private_key(os.path.join(team_dir, key_filename(agent)))
+
+
 def cmd_fleet(args: argparse.Namespace) -> int:
     """``marsmarket fleet``: the team as processes on loopback (or, ``--transport sim``, in this process)."""
     from marsmarket.fleet.driver import FleetSpec, parse_fault, run_fleet
@@ -72,12 +125,7 @@ def cmd_fleet(args: argparse.Namespace) -> int:
     mission = fleet_mission(args)
     faults = [parse_fault(kind, text) for kind in ("kill", "pause", "restart") for text in getattr(args, kind) or ()]
     problem = load_problem(args, "execute" if args.execute else "run")
-    names = {r.id for r in problem.rovers}
-    for f in faults:
-        if f.rover not in names:
-            from marsmarket.errors import InputError
-
-            raise InputError(f"unknown rover id {f.rover!r}", field=f"--{f.kind}")
+    _check_faults(faults, {r.id for r in problem.rovers})
     if args.transport == "sim":
         if faults or args.attack:
             from marsmarket.errors import InputError
@@ -95,6 +143,7 @@ def cmd_fleet(args: argparse.Namespace) -> int:
                "--obstacles", str(mission.obstacles), "--timeout", repr(args.timeout)]  # fmt: skip
     if args.execute:
         op_args.append("--execute")
+    _check_team(args.team, args.tls, [r.id for r in problem.rovers])
     with tempfile.TemporaryDirectory(prefix="marsmarket-scenario-") as tmp:
         scenario = os.path.join(tmp, "scenario.json")
         save_scenario(problem, scenario)  # every process plans on exactly this one
