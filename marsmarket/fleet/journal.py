@@ -84,8 +84,15 @@ class Journal:
         """The journal's record, or None when there is no journal (a corrupt one is bad input)."""
         if not os.path.exists(self.path):
             return None
+        data = read_input(self.path)  # a directory or an unreadable file is said as such
         try:
-            doc = json.loads(read_input(self.path).decode("utf-8"))
+            doc = json.loads(data.decode("utf-8"))
+            if isinstance(doc, dict) and doc.get("version") != _VERSION and "state" in doc:
+                from marsmarket.errors import InputError
+
+                got = doc.get("version")
+                raise InputError(f"version {got!r} is not the version this marsmarket reads ({_VERSION})",
+                                 field="version", file=self.path)  # fmt: skip
             if not isinstance(doc, dict) or doc.get("version") != _VERSION:
                 raise ValueError
             state = {str(k): self.codec.load(v) for k, v in doc["state"].items()}
@@ -94,7 +101,9 @@ class Journal:
                 str(doc["agent"]), str(doc["digest"]), float(doc["epoch"]), state,
                 (float(pose[0]), float(pose[1])) if pose is not None else None,
             )  # fmt: skip
-        except (ValueError, KeyError, TypeError, IndexError, UnicodeDecodeError, CodecError):
+        except (ValueError, KeyError, TypeError, IndexError, UnicodeDecodeError, CodecError) as exc:
             from marsmarket.errors import InputError
 
+            if isinstance(exc, InputError):
+                raise
             raise InputError("not a marsmarket journal (or a corrupt one)", file=self.path) from None

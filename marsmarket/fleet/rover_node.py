@@ -35,11 +35,12 @@ from marsmarket.errors import InputError
 from marsmarket.fleet.body import Body
 from marsmarket.fleet.control import Bye, Finish, Ready, Report, Start, Status, control_name, digest, seeds
 from marsmarket.fleet.journal import Journal, Record
-from marsmarket.fleet.node import Node, NodeSpec, Presence, final_state
+from marsmarket.fleet.node import Node, NodeSpec, Presence, codec, final_state
 from marsmarket.market.ledger import Account
 from marsmarket.market.messages import token_key
 from marsmarket.market.modes import Mode
 from marsmarket.market.turns import OPTRADER, Team
+from marsmarket.output import check_outputs
 from marsmarket.scheduling.routes import Geometry
 from marsmarket.scheduling.scheduler import make_scheduler
 from marsmarket.stack.confirm import ConfirmingRover
@@ -66,9 +67,15 @@ class RoverNode(Node):
     def __init__(self, spec: NodeSpec, options: RoverOptions) -> None:
         if spec.agent not in spec.problem.rover_index:
             raise InputError(f"no rover {spec.agent!r} in the scenario", field="ROVER_ID")
+        journal = Journal(options.journal, codec()) if options.journal else None
+        record = journal.load() if journal is not None else None  # a corrupt one is refused before joining
+        if record is not None and record.agent != spec.agent:
+            raise InputError(f"is the journal of {record.agent!r}, not of {spec.agent!r}", field="--journal",
+                             file=options.journal)  # fmt: skip
+        check_outputs([("--journal", options.journal), ("--events", options.events)])
         super().__init__(spec, options.events)
         self.options = options
-        self.journal = Journal(options.journal, self.codec) if options.journal else None
+        self.journal = journal
         self.agent: ConfirmingRover | None = None
         self.body: Body | None = None
         self.start: Start | None = None
