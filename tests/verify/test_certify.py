@@ -104,3 +104,60 @@ def test_certificate_json_and_summary_say_what_it_found() -> None:
     lp = certify(p, plan, exact=False)
     assert lp.bound_method in ("lp", "incoming-arc") and lp.bound is not None and lp.bound <= cert.bound + 1e-6
     assert ", proven optimal" not in certify(p, Plan({"r1": (), "r2": ()}), exact=False).summary()
+
+
+@given(st.floats(0.05, 3.0), st.floats(0.5, 20.0), st.integers(1, 5))
+def test_incoming_arc_bound_is_tight_on_a_row_walked_outward(speed: float, gap: float, n: int) -> None:
+    """One rover (any speed) and tasks in a row ahead of it: the bound equals the walk's cost, hence the optimum."""
+    p = Problem((Rover("r", 0.0, 0.0, speed=speed),), tuple(Task(f"t{k}", gap * (k + 1), 0.0) for k in range(n)))
+    walk = Plan({"r": [t.id for t in p.tasks]}).cost(p)
+    assert incoming_arc_bound(p) == pytest.approx(walk, rel=1e-9)
+
+
+@given(st.lists(st.tuples(st.floats(0.0, 50.0), st.floats(0.0, 50.0), st.floats(0.2, 3.0)), min_size=1, max_size=3))
+def test_incoming_arc_bound_is_tight_when_each_rover_has_its_own_instrument(places: list) -> None:  # type: ignore[type-arg]
+    """Each task only its own rover can do: no task-to-task arc is usable, so the bound is each rover's trip out."""
+    kits = [frozenset({f"i{k}"}) for k in range(len(places))]
+    rovers = tuple(Rover(f"r{k}", 0.0, 0.0, speed=v, instruments=kits[k]) for k, (_, _, v) in enumerate(places))
+    tasks = tuple(Task(f"t{k}", x, y, instrument=f"i{k}") for k, (x, y, _) in enumerate(places))
+    p = Problem(rovers, tasks)
+    direct = Plan({f"r{k}": [f"t{k}"] for k in range(len(places))}).cost(p)
+    assert incoming_arc_bound(p) == pytest.approx(direct, rel=1e-9, abs=1e-12)
+
+
+def _early_stop(monkeypatch: pytest.MonkeyPatch, seconds: float) -> None:
+    """The exact solver stops after ``seconds`` of a fake clock, feasible, with a useless bound of 0."""
+    import dataclasses
+    import types
+
+    import solvers
+
+    clock = iter([0.0, seconds])
+    monkeypatch.setattr(sys.modules["verify.certify"], "time", types.SimpleNamespace(perf_counter=lambda: next(clock)))
+    real = solvers.solve_exact
+
+    def stopped(problem: Problem, **kw: object) -> object:
+        return dataclasses.replace(real(problem, objective="minsum"), status="feasible", bound=0.0)
+
+    monkeypatch.setattr(solvers, "solve_exact", stopped)
+
+
+def test_an_exact_solver_stopped_early_is_backed_by_the_lp_bound(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A solver that stopped early, with most of the budget left, leaves the bound to the LP; one that used
+    half the budget or more does not (the limit bounds the whole certificate)."""
+    p = Problem((Rover("r", 0, 0, speed=0.5),), (Task("a", 30, 0), Task("b", 0, 40), Task("c", 30, 40)))
+    _, plan = brute_force(p)
+    assert plan is not None
+    _early_stop(monkeypatch, 1.0)
+    assert certify(p, plan, time_limit=10.0).bound_method == "lp"
+    _early_stop(monkeypatch, 5.0)
+    assert certify(p, plan, time_limit=10.0).bound_method == "incoming-arc"
+
+
+def test_by_default_the_certificate_comes_from_the_exact_solver() -> None:
+    """Without options the exact solver is tried first and its proof is the certificate."""
+    p = mars(2, rocks=5, rovers=2)
+    _, plan = brute_force(p)
+    assert plan is not None
+    cert = certify(p, plan)
+    assert cert.proven_optimal and cert.bound_method.startswith("exact:")

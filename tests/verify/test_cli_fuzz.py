@@ -18,3 +18,88 @@ def test_each_class_of_defect_exits_cleanly(name: str) -> None:
     """Hostile inputs of each class exit 0/1/2 (2 when bad), one prefixed message, no traceback or hang."""
     for argv, must_fail in cases(name, SLOW.get(name, 12), seed=1, directory=DIR):
         assert judge(argv, must_fail) == "ok", argv
+
+
+def _fake_cli(monkeypatch: pytest.MonkeyPatch, status: int = 0, out: str = "", err: str = "") -> None:
+    """Replace the CLI by one that writes ``out``/``err`` and returns ``status`` whatever it is given."""
+    import sys
+
+    import marsmarket.cli
+
+    def main(argv: list[str]) -> int:
+        sys.stdout.write(out)
+        sys.stderr.write(err)
+        return status
+
+    monkeypatch.setattr(marsmarket.cli, "main", main)
+
+
+@pytest.mark.parametrize(
+    ("status", "out", "err", "must_fail", "seen"),
+    [
+        (0, "plan ok\n", "", False, "ok"),
+        (2, "", "marsmarket: error: s.toml: rovers: missing\n", True, "ok"),
+        (1, "", "Traceback (most recent call last):\n", False, "traceback"),
+        (2, "", "marsmarket: error: internal error, please report\n", True, "internal_error"),
+        (3, "", "", False, "status"),
+        (0, "", "", True, "status"),
+        (1, "", "marsmarket: error: s.toml: x\n", True, "status"),
+        (0, "", "warning: odd\n", False, "message"),
+        (2, "", "marsmarket: s.toml: bad\n", True, "message"),
+        (0, "name \x1b[2J\n", "", False, "control_chars"),
+    ],
+)
+def test_the_judge_names_each_defect(monkeypatch: pytest.MonkeyPatch, status, out, err, must_fail, seen) -> None:  # type: ignore[no-untyped-def]
+    """A CLI that shows one defect (traceback, internal error, wrong status, unprefixed line, control
+    character) is judged to have exactly that one; a clean one is judged ok."""
+    _fake_cli(monkeypatch, status, out, err)
+    assert judge(["run"], must_fail) == seen
+
+
+def test_the_judge_stops_a_hang_and_leaves_no_alarm(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A CLI that never returns is judged a hang; after any verdict no alarm is pending and the
+    previous SIGALRM handler is back."""
+    import signal
+
+    import marsmarket.cli
+
+    def forever(argv: list[str]) -> int:
+        while True:
+            signal.pause()
+
+    before = signal.getsignal(signal.SIGALRM)
+    monkeypatch.setattr(marsmarket.cli, "main", forever)
+    assert judge(["run"], False, timeout=1) == "hang"
+    assert signal.alarm(0) == 0 and signal.getsignal(signal.SIGALRM) is before
+    _fake_cli(monkeypatch)
+    assert judge(["run"], False) == "ok"
+    assert signal.alarm(0) == 0 and signal.getsignal(signal.SIGALRM) is before
+
+
+#: Classes whose every case is hostile: a CLI that accepts everything fails each of their cases.
+ALL_HOSTILE = ["nesting", "non_regular", "outputs", "size", "field"]
+
+
+@pytest.mark.parametrize("name", [*ALL_HOSTILE, "numbers", "tsplib", "region"])
+def test_a_cli_that_refuses_nothing_is_caught_by_each_hostile_class(monkeypatch: pytest.MonkeyPatch, name: str) -> None:
+    """Planted defect: a CLI that exits 0 on any input. Every case of the all-hostile classes catches it,
+    so does every scenario-file case of the numbers class, and some case of the others."""
+    _fake_cli(monkeypatch)
+    verdicts = [(argv, judge(argv, must_fail)) for argv, must_fail in cases(name, 12, seed=2, directory=DIR)]
+    caught = [argv for argv, v in verdicts if v == "status"]
+    if name in ALL_HOSTILE:
+        assert len(caught) == len(verdicts)
+    elif name == "numbers":
+        scenario_files = [argv for argv, _ in verdicts if argv[0] == "run" and "--region" not in argv]
+        assert scenario_files and all(argv in caught for argv in scenario_files)
+    else:
+        assert caught
+
+
+def test_the_options_class_hands_its_hostile_value_to_the_option_once() -> None:
+    """No options case gives an option twice: the small defaults added to keep runs fast never override
+    the fuzzed value."""
+    for argv, _ in cases("options", 60, seed=3, directory=DIR):
+        options = [a for a in argv if a.startswith("--")]
+        fuzzed = [o for o in options if options.count(o) > 1]
+        assert not fuzzed, argv

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Mapping, Sequence
 
 import pytest
@@ -13,7 +14,9 @@ import marsmarket.market.optrader as optrader
 import marsmarket.market.robotrader as robotrader
 from marsmarket.bus.sim import Faults
 from marsmarket.market import MarketConfig, MarketSession, Mode, clear_optrader
+from marsmarket.market.clearing import clear_random
 from marsmarket.market.messages import Bid
+from marsmarket.market.turns import OPTRADER
 from marsmarket.problem import Problem
 from marsmarket.scenarios import mars
 from marsmarket.scheduling.scheduler import SchedulerSpec
@@ -172,15 +175,24 @@ def _marked_up(bids: Mapping[str, Bid], offered: Sequence[str], mapa: int, index
     return [(b, t, p + 1.0) for b, t, p in clear_optrader(bids, offered, mapa, index)]
 
 
+def _charged_random(*args: object) -> list:  # type: ignore[type-arg]
+    return [(b, t, 1.0) for b, t, _ in clear_random(*args)]  # type: ignore[arg-type]
+
+
 @pytest.mark.parametrize(
-    ("target", "planted", "kind"),
-    [("clear_optrader", _over_mapa, "mapa"), ("clear_optrader", _marked_up, "award_price")],
+    ("target", "planted", "kind", "mode"),
+    [
+        ("clear_optrader", _over_mapa, "mapa", "nrta"),
+        ("clear_optrader", _marked_up, "award_price", "nrta"),
+        ("clear_random", _charged_random, "award", "otrand"),
+    ],
 )
-def test_planted_optrader_clearing_bugs_are_caught(monkeypatch: pytest.MonkeyPatch, target, planted, kind) -> None:  # type: ignore[no-untyped-def]
-    """An OpTrader awarding more than MAPA tasks, or at a price nobody bid, is caught by kind."""
+def test_planted_optrader_clearing_bugs_are_caught(monkeypatch, target, planted, kind, mode) -> None:  # type: ignore[no-untyped-def]
+    """An OpTrader awarding more than MAPA tasks, at a price nobody bid, or charging for a random award, is
+    caught by kind."""
     monkeypatch.setattr(optrader, target, planted)
     mon = MarketInvariants()
-    MarketSession(mars(0, rocks=8, rovers=3), "nrta", 2, config=FAST, monitor=mon).run()
+    MarketSession(mars(0, rocks=8, rovers=3), mode, 2, config=FAST, monitor=mon).run()
     assert kind in {v.kind for v in mon.violations}
 
 
@@ -205,3 +217,61 @@ def test_a_trader_down_at_the_start_disturbs_the_run() -> None:
     s.kill("r2")
     res = s.run()
     assert mon.disturbed and mon.violations == [] and not res.quiescent
+
+
+def test_planted_reserve_without_epsilon_is_caught_as_too_little_gain(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A seller that compares bids with its saving plus epsilon makes trades that lower the real travel by less
+    than epsilon (some by nothing at all): the trade-gain check reports them, whoever the seller is."""
+    orig = robotrader.clear_robotrader
+
+    def lax(bids: Mapping[str, Bid], reserves: Mapping[str, float], *rest: object) -> object:
+        return orig(bids, {t: r + EPS for t, r in reserves.items()}, *rest)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(robotrader, "clear_robotrader", lax)
+    mon = MarketInvariants()
+    config = MarketConfig(epsilon=EPS, scheduler=SchedulerSpec("insertion"), max_rounds=200)
+    MarketSession(mars(0, rocks=12, rovers=3), "otrand", 1, config=config, monitor=mon).run()
+    assert "trade_gain" in {v.kind for v in mon.violations}
+
+
+EPS = 5.0
+
+
+def test_planted_markup_on_one_price_of_a_bid_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A bidder whose bid is right on every task but one is caught: each price of a bid is checked."""
+    orig = robotrader.RoboTrader._prices
+
+    def one_off(self: robotrader.RoboTrader, call: object) -> object:
+        singles, bundles = orig(self, call)  # type: ignore[arg-type]
+        if len(singles) > 1:
+            singles = (*singles[:-1], (singles[-1][0], singles[-1][1] + 1.0))
+        return singles, bundles
+
+    monkeypatch.setattr(robotrader.RoboTrader, "_prices", one_off)
+    mon = MarketInvariants()
+    MarketSession(mars(0, rocks=8, rovers=3), "nrta", 3, config=FAST, monitor=mon).run()
+    assert "bid_price" in {v.kind for v in mon.violations}
+
+
+def test_the_monitor_counts_every_bid_message_and_trade_it_checks() -> None:
+    """The monitor's statistics count each delivered message and bid, and each rover-to-rover trade (bundle
+    trades apart), once."""
+    seen: Counter[str] = Counter()
+
+    class Counting(MarketInvariants):
+        def on_message(self, session: MarketSession, env: object) -> None:  # type: ignore[override]
+            seen["messages"] += 1
+            seen["bids"] += isinstance(env.message, Bid)  # type: ignore[attr-defined]
+            super().on_message(session, env)  # type: ignore[arg-type]
+
+        def on_auction_close(self, session: MarketSession, record: object) -> None:  # type: ignore[override]
+            if record.auctioneer != OPTRADER:  # type: ignore[attr-defined]
+                seen["trades"] += len(record.awards)  # type: ignore[attr-defined]
+                seen["bundle_trades"] += sum(bool(a.bundle) for a in record.awards)  # type: ignore[attr-defined]
+            super().on_auction_close(session, record)  # type: ignore[arg-type]
+
+    mon = Counting(strict=True)
+    config = MarketConfig(scheduler=SchedulerSpec("insertion"), max_rounds=200, contracts="bundle")
+    MarketSession(mars(1, rocks=10, rovers=3), "otrand", 2, config=config, monitor=mon).run()
+    assert seen["bids"] > 0 and seen["bundle_trades"] > 0
+    assert {k: mon.stats[k] for k in seen} == dict(seen)

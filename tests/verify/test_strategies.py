@@ -1,0 +1,102 @@
+"""The hypothesis strategies draw the shapes they claim: repeated positions, zero durations, every breakage."""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+
+from hypothesis import Phase, given, settings
+from hypothesis import find as _find
+from hypothesis import strategies as st
+
+from marsmarket.problem import Problem
+from verify.plans import check_plan
+from verify.strategies import INSTRUMENTS, broken_scenarios, faults, plans, problems, scenario_dicts, to_toml
+
+
+def find(strategy: st.SearchStrategy, condition: object) -> object:  # type: ignore[type-arg]
+    """An example satisfying ``condition`` (without shrinking it: only its existence matters)."""
+    return _find(strategy, condition, settings=settings(phases=[Phase.generate], max_examples=1000, database=None))  # type: ignore[arg-type]
+
+
+def _on_a_task(p: Problem) -> bool:
+    return any((r.x, r.y) == (t.x, t.y) for r in p.rovers for t in p.tasks)
+
+
+def _two_tasks_at_one_point(p: Problem) -> bool:
+    return len({(t.x, t.y) for t in p.tasks}) < p.n_tasks
+
+
+def test_problems_draw_the_corner_cases_they_claim() -> None:
+    """Some drawn problems put a rover on a task, two tasks at one point, a zero duration, rovers of unlike
+    speeds, an instrument a rover lacks, and a task no rover can do (when allowed)."""
+    find(problems(), _on_a_task)
+    find(problems(), _two_tasks_at_one_point)
+    find(problems(min_tasks=1), lambda p: any(t.duration == 0.0 for t in p.tasks))
+    find(problems(min_tasks=1), lambda p: any(t.duration > 5.0 for t in p.tasks))
+    find(problems(min_rovers=2), lambda p: len({r.speed for r in p.rovers}) > 1)
+    find(problems(), lambda p: not p.capable.all())
+    find(problems(allow_unassignable=True), lambda p: bool(p.unassignable))
+    find(problems(), lambda p: any(abs(r.x) > 10 or abs(t.y) > 10 for r in p.rovers for t in p.tasks))
+
+
+@given(problems(min_tasks=2, max_tasks=4, min_rovers=2, max_rovers=3, instruments=False))
+def test_problems_stay_within_their_sizes_and_options(p: Problem) -> None:
+    """Sizes stay within the bounds asked for; without instruments every rover can do every task."""
+    assert 2 <= p.n_tasks <= 4 and 2 <= p.n_rovers <= 3
+    assert p.capable.all() and all(t.instrument is None for t in p.tasks)
+
+
+@given(problems())
+def test_problems_leave_no_task_unassignable_unless_asked(p: Problem) -> None:
+    """By default some rover can do every task; instruments come from the known names."""
+    assert not p.unassignable
+    assert all(t.instrument in (None, *INSTRUMENTS) for t in p.tasks)
+
+
+def test_broken_plans_draw_every_kind_of_breakage() -> None:
+    """Broken plans cover each violation check_plan knows for plans: missing, doubled, unknown task, unknown
+    rover, and a task on a rover without its instrument; some drawn plans are valid."""
+    problem = find(problems(min_tasks=3, min_rovers=2), lambda p: not p.capable.all())
+
+    def kinds(plan: object) -> set[str]:
+        return {v.kind for v in check_plan(problem, plan)}  # type: ignore[arg-type]
+
+    for kind in ("missing_task", "duplicate_task", "unknown_task", "unknown_rover", "instrument"):
+        find(plans(problem), lambda plan, k=kind: k in kinds(plan))  # type: ignore[misc]
+    find(plans(problem), lambda plan: not kinds(plan))
+
+
+def test_fault_settings_cover_each_fault_alone_and_none() -> None:
+    """Fault settings include a perfect bus and, each on its own, loss, duplication, delay and reordering."""
+    find(faults(), lambda f: not f.any())
+    find(faults(), lambda f: f.loss > 0 and not f.duplicate and not f.delay and not f.reorder)
+    find(faults(), lambda f: f.duplicate > 0 and not f.loss)
+    find(faults(), lambda f: f.delay > 0 and not f.loss)
+    find(faults(), lambda f: f.reorder and not f.loss)
+    assert find(faults(max_loss=0.9), lambda f: f.loss > 0.6).loss == 0.9
+
+
+def test_broken_scenarios_come_both_refusable_and_not() -> None:
+    """Broken scenarios are drawn with one and with two mutations, of the task tables too, some to be refused
+    and some not."""
+    find(broken_scenarios(), lambda c: c[2])
+    find(broken_scenarios(), lambda c: not c[2])
+    find(broken_scenarios(), lambda c: "+" in c[1])
+    find(broken_scenarios(), lambda c: c[1].startswith(("task", "duration", "duplicate_task")))
+
+
+@given(scenario_dicts())
+def test_to_toml_writes_what_tomllib_reads_back(data: dict) -> None:  # type: ignore[type-arg]
+    """A valid scenario object written by to_toml reads back equal (numbers, names, instrument lists)."""
+    back = tomllib.loads(to_toml(data))
+    assert json.dumps(back, sort_keys=True) == json.dumps(data, sort_keys=True)
+
+
+def test_to_toml_writes_every_value_type() -> None:
+    """Booleans, non-finite floats, nested tables and a missing value are written as TOML reads them."""
+    text = to_toml({"a": True, "b": False, "c": math.nan, "d": -math.inf, "e": math.inf, "f": {"g h": [1, 2.5]}})
+    back = tomllib.loads(text + "z = " + to_toml({"x": None}).split(" = ")[1])
+    assert back["a"] is True and back["b"] is False and math.isnan(back["c"])
+    assert (back["d"], back["e"], back["f"], back["z"]) == (-math.inf, math.inf, {"g h": [1, 2.5]}, "<none>")
