@@ -88,3 +88,34 @@ def test_violations_are_one_line_and_carried_by_their_exception() -> None:
     assert v.message == "paid 3 received 2" and str(v) == "ledger: paid 3 received 2"
     exc = InvariantViolation(v)
     assert exc.violation is v and str(exc) == str(v)
+
+
+def test_a_plan_made_on_another_scenario_warns_or_under_strict_is_invalid(files: tuple[Path, Path]) -> None:
+    """A plan whose scenario key names another scenario is valid with one warning; under strict it is invalid
+    with a scenario violation; a plan naming its own scenario is valid and silent either way."""
+    from verify import verify_plan
+
+    p = mars(2, rocks=8, rovers=3)
+    plan = run_market(p, "otnorm", 1, seed=2, config=BOUNDED).plan
+    other, own = {"scenario": "mars-77"}, {"scenario": p.name}
+    lax = verify_plan(p, plan, other)
+    assert lax.valid and len(lax.warnings) == 1 and "mars-77" in lax.warnings[0] and "warning: " in lax.summary()
+    strict = verify_plan(p, plan, other, strict=True)
+    assert not strict.valid and [v.kind for v in strict.violations] == ["scenario"] and not strict.warnings
+    for s in (False, True):
+        quiet = verify_plan(p, plan, own, strict=s)
+        assert quiet.valid and not quiet.warnings and not quiet.violations
+
+
+def test_a_report_is_its_verdict_whatever_the_file(files: tuple[Path, Path]) -> None:
+    """The same plan checked from a file and in memory gives equal reports (the source is only a label); by
+    default no certificate is made and the summary says valid."""
+    from marsmarket.io import load_plan
+    from verify import verify_plan
+
+    from_file = verify_files(*files)
+    plan, extra = load_plan(files[0])
+    in_memory = verify_plan(mars(2, rocks=8, rovers=3), plan, extra)
+    assert from_file == in_memory and from_file.source != in_memory.source
+    assert in_memory.certificate is None and in_memory.bound is None and not in_memory.proven_optimal
+    assert in_memory.summary().startswith("plan: valid, cost ")

@@ -30,7 +30,8 @@ def _two_tasks_at_one_point(p: Problem) -> bool:
 
 def test_problems_draw_the_corner_cases_they_claim() -> None:
     """Some drawn problems put a rover on a task, two tasks at one point, a zero duration, rovers of unlike
-    speeds, an instrument a rover lacks, and a task no rover can do (when allowed)."""
+    speeds, an instrument a rover lacks, a task no rover can do (when allowed), places off the grid and
+    below zero."""
     find(problems(), _on_a_task)
     find(problems(), _two_tasks_at_one_point)
     find(problems(min_tasks=1), lambda p: any(t.duration == 0.0 for t in p.tasks))
@@ -39,6 +40,7 @@ def test_problems_draw_the_corner_cases_they_claim() -> None:
     find(problems(), lambda p: not p.capable.all())
     find(problems(allow_unassignable=True), lambda p: bool(p.unassignable))
     find(problems(), lambda p: any(abs(r.x) > 10 or abs(t.y) > 10 for r in p.rovers for t in p.tasks))
+    find(problems(), lambda p: any(min(r.x, r.y) < 0 for r in p.rovers))  # off the field's corner too
 
 
 @given(problems(min_tasks=2, max_tasks=4, min_rovers=2, max_rovers=3, instruments=False))
