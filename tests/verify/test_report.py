@@ -37,8 +37,14 @@ def test_valid_plan_file_json_shape(files: tuple[Path, Path]) -> None:
 
 
 def test_certify_adds_bound_gap_and_proof(files: tuple[Path, Path]) -> None:
-    """With certify the JSON also has bound, gap, proven_optimal (finite or null)."""
-    out = verify_files(*files, certify=True).to_json()
+    """With certify the JSON also has bound, gap, proven_optimal (finite or null), the report's own
+    properties give the certificate's; without it they are empty."""
+    rep = verify_files(*files, certify=True)
+    cert = rep.certificate
+    assert cert is not None and (rep.bound, rep.gap, rep.proven_optimal) == (cert.bound, cert.gap, cert.proven_optimal)
+    plain = verify_files(*files)
+    assert (plain.bound, plain.gap, plain.proven_optimal) == (None, None, False)
+    out = rep.to_json()
     assert {"bound", "gap", "proven_optimal"} <= set(out)
     assert out["bound"] <= out["cost"] + 1e-6 and 0.0 <= out["gap"] < 1.0
     json.dumps(out, allow_nan=False)
@@ -100,6 +106,7 @@ def test_a_plan_made_on_another_scenario_warns_or_under_strict_is_invalid(files:
     other, own = {"scenario": "mars-77"}, {"scenario": p.name}
     lax = verify_plan(p, plan, other)
     assert lax.valid and len(lax.warnings) == 1 and "mars-77" in lax.warnings[0] and "warning: " in lax.summary()
+    assert lax.to_json()["warnings"] == list(lax.warnings)
     strict = verify_plan(p, plan, other, strict=True)
     assert not strict.valid and [v.kind for v in strict.violations] == ["scenario"] and not strict.warnings
     for s in (False, True):
