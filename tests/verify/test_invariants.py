@@ -17,7 +17,7 @@ from marsmarket.bus.sim import Faults
 from marsmarket.market import MarketConfig, MarketSession, Mode, clear_optrader
 from marsmarket.market.clearing import clear_random
 from marsmarket.market.messages import Bid
-from marsmarket.market.protocol import AuctionRecord, Trader
+from marsmarket.market.protocol import AuctionRecord
 from marsmarket.market.turns import OPTRADER
 from marsmarket.problem import Problem
 from marsmarket.scenarios import mars
@@ -279,27 +279,21 @@ def test_the_monitor_counts_every_bid_message_and_trade_it_checks() -> None:
     assert {k: mon.stats[k] for k in seen} == dict(seen)
 
 
-def test_planted_task_awarded_twice_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_planted_task_awarded_twice_is_caught() -> None:
     """An OpTrader auction whose record awards one task to two buyers, or an award naming a task twice, is
     caught."""
 
-    class SeesADoubleAward(MarketInvariants):
+    class SeesDoubleAwards(MarketInvariants):
         def on_auction_close(self, session: MarketSession, record: AuctionRecord) -> None:
-            if record.auctioneer == OPTRADER and record.awards:
+            if record.awards:
                 a = record.awards[0]
-                other = next(r for r in session.problem.rover_index if r != a.buyer)
-                record.awards.append(dataclasses.replace(a, award=a.award + "-again", buyer=other))
+                if record.auctioneer == OPTRADER:
+                    other = next(r for r in session.problem.rover_index if r != a.buyer)
+                    record.awards.append(dataclasses.replace(a, award=a.award + "-again", buyer=other))
+                record.awards[0] = dataclasses.replace(a, bundle=(a.task,))
             super().on_auction_close(session, record)
 
-    mon = SeesADoubleAward()
-    MarketSession(mars(0, rocks=8, rovers=3), "nrta", 2, config=FAST, monitor=mon).run()
+    mon = SeesDoubleAwards()
+    MarketSession(mars(0, rocks=6, rovers=3), "nrta", 2, config=FAST, monitor=mon).run()
     assert any(v.kind == "award" and "awarded a task twice" in v.message for v in mon.violations)
-    orig = Trader.send_award
-
-    def doubled(self: Trader, rec: object, buyer: str, task: str, price: float, bundle: tuple = (), **kw: bool):  # type: ignore[no-untyped-def,type-arg]
-        return orig(self, rec, buyer, task, price, (*bundle, task), **kw)  # type: ignore[arg-type]
-
-    monkeypatch.setattr(Trader, "send_award", doubled)
-    mon = MarketInvariants()
-    MarketSession(mars(0, rocks=8, rovers=3), "nrta", 2, config=FAST, monitor=mon).run()
     assert any(v.kind == "award" and "names a task twice" in v.message for v in mon.violations)

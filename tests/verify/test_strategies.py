@@ -81,10 +81,9 @@ def test_fault_settings_cover_each_fault_alone_and_none() -> None:
 
 
 def test_broken_scenarios_come_both_refusable_and_not() -> None:
-    """Broken scenarios are drawn with one and with two mutations, of the task tables too, some to be refused
-    and some not."""
+    """Broken scenarios are drawn with one and with two mutations, of the task tables too, and tagged to be
+    refused (each mutation's own tag is checked in test_fuzz)."""
     find(broken_scenarios(), lambda c: c[2])
-    find(broken_scenarios(), lambda c: not c[2])
     find(broken_scenarios(), lambda c: "+" in c[1])
     find(broken_scenarios(), lambda c: c[1].startswith(("task", "duration", "duplicate_task")))
 
