@@ -1,0 +1,66 @@
+"""Quiescence announcements: acknowledged then silent, any parked trader can wake the market, blocked
+markets retry at a bounded rate."""
+
+from __future__ import annotations
+
+import pytest
+
+from marsmarket.market import MarketConfig, MarketSession
+from marsmarket.scenarios import mars
+
+
+def _quiescent(sync: str = "round-robin") -> MarketSession:
+    s = MarketSession(mars(1, rocks=6, rovers=3), "otnorm", 1, seed=1, config=MarketConfig(sync=sync))
+    assert s.run().quiescent
+    return s
+
+
+def test_a_quiescent_market_falls_silent_once_everyone_acknowledged() -> None:
+    """After the announcement every peer acknowledges it and the detector stops resending: nothing more is
+    sent on the bus, however long the clock runs."""
+    s = _quiescent()
+    ack = s.config.ack_timeout
+    s.sim.run_until(s.sim.now + 5 * ack)  # answers still in flight arrive
+    sent = s.bus.sent
+    s.sim.run_until(s.sim.now + 100 * ack)
+    assert s.bus.sent == sent
+    assert all(t.parked == s.announced for t in s.traders.values())
+
+
+@pytest.mark.parametrize("sync", ["round-robin", "async"])
+def test_any_parked_trader_can_wake_the_market(sync: str) -> None:
+    """Woken after quiescence, by the detector or by any other trader, the market starts a new epoch and
+    ends quiescent again with the same plan."""
+    first = _quiescent(sync)
+    plan, q = first.plan(), first.announced
+    assert q is not None
+    for name in first.traders:
+        s = _quiescent(sync)
+        s.traders[name].wake()
+        s.check_done()
+        assert not s.done
+        for _ in range(100):
+            if not s.step():
+                break
+        assert s.quiescent and s.announced is not None and s.announced.epoch == q.epoch + 1, name
+        assert s.plan() == plan
+
+
+def test_a_blocked_market_retries_at_most_once_per_ring_of_auctions() -> None:
+    """While one rover's radio is off the market is blocked and keeps retrying, but never more often than
+    once per ring of turns (every member's auction and its answers); once the radio is back it ends
+    quiescent."""
+    s = MarketSession(mars(1, rocks=6, rovers=3), "otnorm", 1, seed=1)
+    s.bus.set_radio("r2", False)
+    s.start()
+    span = 5000.0
+    s.sim.run_until(span)
+    epochs = max(t.seen[0] for t in s.traders.values() if t.seen is not None)
+    ring = len(s.traders) * (s.config.auction_seconds + s.op.patience())
+    assert 1 <= epochs <= span / ring
+    s.bus.set_radio("r2", True)
+    s.check_done()
+    for _ in range(200):
+        if not s.step():
+            break
+    assert s.quiescent
