@@ -37,14 +37,8 @@ def test_valid_plan_file_json_shape(files: tuple[Path, Path]) -> None:
 
 
 def test_certify_adds_bound_gap_and_proof(files: tuple[Path, Path]) -> None:
-    """With certify the JSON also has bound, gap, proven_optimal (finite or null), the report's own
-    properties give the certificate's; without it they are empty."""
-    rep = verify_files(*files, certify=True)
-    cert = rep.certificate
-    assert cert is not None and (rep.bound, rep.gap, rep.proven_optimal) == (cert.bound, cert.gap, cert.proven_optimal)
-    plain = verify_files(*files)
-    assert (plain.bound, plain.gap, plain.proven_optimal) == (None, None, False)
-    out = rep.to_json()
+    """With certify the JSON also has bound, gap, proven_optimal (finite or null)."""
+    out = verify_files(*files, certify=True).to_json()
     assert {"bound", "gap", "proven_optimal"} <= set(out)
     assert out["bound"] <= out["cost"] + 1e-6 and 0.0 <= out["gap"] < 1.0
     json.dumps(out, allow_nan=False)
@@ -126,3 +120,12 @@ def test_a_report_is_its_verdict_whatever_the_file(files: tuple[Path, Path]) -> 
     assert from_file == in_memory and from_file.source != in_memory.source
     assert in_memory.certificate is None and in_memory.bound is None and not in_memory.proven_optimal
     assert in_memory.summary().startswith("plan: valid, cost ")
+
+
+def test_the_reports_bound_gap_and_proof_are_its_certificates(files: tuple[Path, Path]) -> None:
+    """A certified report's bound, gap and proof are its certificate's; an uncertified one has none."""
+    rep = verify_files(*files, certify=True)
+    cert = rep.certificate
+    assert cert is not None and (rep.bound, rep.gap, rep.proven_optimal) == (cert.bound, cert.gap, cert.proven_optimal)
+    plain = verify_files(*files)
+    assert (plain.bound, plain.gap) == (None, None) and plain.proven_optimal is False
