@@ -132,7 +132,7 @@ def _early_stop(monkeypatch: pytest.MonkeyPatch, seconds: float) -> None:
 
     import solvers
 
-    clock = iter([0.0, seconds])
+    clock = iter([1000.0, 1000.0 + seconds])  # a clock far from zero, as perf_counter is
     monkeypatch.setattr(sys.modules["verify.certify"], "time", types.SimpleNamespace(perf_counter=lambda: next(clock)))
     real = solvers.solve_exact
 
@@ -142,7 +142,7 @@ def _early_stop(monkeypatch: pytest.MonkeyPatch, seconds: float) -> None:
     monkeypatch.setattr(solvers, "solve_exact", stopped)
 
 
-def test_an_exact_solver_stopped_early_is_backed_by_the_lp_bound(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_an_exact_solver_stopped_early_leaves_the_bound_to_the_lp(monkeypatch: pytest.MonkeyPatch) -> None:
     """A solver that stopped early, with most of the budget left, leaves the bound to the LP; one that used
     half the budget or more does not (the limit bounds the whole certificate)."""
     p = Problem((Rover("r", 0, 0, speed=0.5),), (Task("a", 30, 0), Task("b", 0, 40), Task("c", 30, 40)))

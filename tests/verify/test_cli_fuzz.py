@@ -56,9 +56,9 @@ def test_the_judge_names_each_defect(monkeypatch: pytest.MonkeyPatch, status, ou
     assert judge(["run"], must_fail) == seen
 
 
-def test_the_judge_stops_a_hang_and_leaves_no_alarm(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A CLI that never returns is judged a hang; after any verdict no alarm is pending and the
-    previous SIGALRM handler is back."""
+def test_the_judge_stops_a_hang_and_gives_back_the_callers_alarm_handler(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A CLI that never returns is judged a hang; after any verdict no alarm is pending and the caller's
+    own SIGALRM handler is back."""
     import signal
 
     import marsmarket.cli
@@ -67,13 +67,19 @@ def test_the_judge_stops_a_hang_and_leaves_no_alarm(monkeypatch: pytest.MonkeyPa
         while True:
             signal.pause()
 
-    before = signal.getsignal(signal.SIGALRM)
-    monkeypatch.setattr(marsmarket.cli, "main", forever)
-    assert judge(["run"], False, timeout=1) == "hang"
-    assert signal.alarm(0) == 0 and signal.getsignal(signal.SIGALRM) is before
-    _fake_cli(monkeypatch)
-    assert judge(["run"], False) == "ok"
-    assert signal.alarm(0) == 0 and signal.getsignal(signal.SIGALRM) is before
+    def mine(signum: int, frame: object) -> None:
+        raise AssertionError("the caller's alarm handler ran")
+
+    original = signal.signal(signal.SIGALRM, mine)  # the caller's own handler, which judge must give back
+    try:
+        monkeypatch.setattr(marsmarket.cli, "main", forever)
+        assert judge(["run"], False, timeout=1) == "hang"
+        assert signal.alarm(0) == 0 and signal.getsignal(signal.SIGALRM) is mine
+        _fake_cli(monkeypatch)
+        assert judge(["run"], False) == "ok"
+        assert signal.alarm(0) == 0 and signal.getsignal(signal.SIGALRM) is mine
+    finally:
+        signal.signal(signal.SIGALRM, original)
 
 
 #: Classes whose every case is hostile: a CLI that accepts everything fails each of their cases.
