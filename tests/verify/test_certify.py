@@ -161,3 +161,12 @@ def test_by_default_the_certificate_comes_from_the_exact_solver() -> None:
     assert plan is not None
     cert = certify(p, plan)
     assert cert.proven_optimal and cert.bound_method.startswith("exact:")
+
+
+def test_without_the_exact_solver_the_lp_bound_certifies() -> None:
+    """With exact=False the certificate's bound is the LP's when it beats the incoming-arc bound."""
+    p = Problem((Rover("r", 0, 0, speed=0.5),), (Task("a", 30, 0), Task("b", 0, 40), Task("c", 30, 40)))
+    _, plan = brute_force(p)
+    assert plan is not None
+    cert = certify(p, plan, exact=False)
+    assert cert.bound_method == "lp" and cert.bound is not None and cert.bound > incoming_arc_bound(p)

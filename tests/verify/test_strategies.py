@@ -101,3 +101,18 @@ def test_to_toml_writes_every_value_type() -> None:
     back = tomllib.loads(text + "z = " + to_toml({"x": None}).split(" = ")[1])
     assert back["a"] is True and back["b"] is False and math.isnan(back["c"])
     assert (back["d"], back["e"], back["f"], back["z"]) == (-math.inf, math.inf, {"g h": [1, 2.5]}, "<none>")
+
+
+@given(st.data())
+def test_broken_plans_draw_on_a_problem_with_an_idle_rover(data: st.DataObject) -> None:
+    """A rover that can do nothing has an empty route: every breakage still draws a plan (a drop or move
+    from its empty route breaks nothing), naming only the problem's tasks or the unknown one."""
+    from marsmarket.problem import Rover, Task
+
+    p = Problem(
+        (Rover("a", 0, 0, instruments=frozenset({"cam"})), Rover("idle", 1, 1, instruments=frozenset())),
+        tuple(Task(f"t{j}", j, 0, instrument="cam") for j in range(3)),
+    )
+    plan = data.draw(plans(p))
+    names = {t.id for t in p.tasks} | {"no-such-task"}
+    assert all(t in names for seq in plan.routes.values() for t in seq)
