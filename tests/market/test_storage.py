@@ -26,3 +26,28 @@ def test_stable_state_survives_a_journal_into_a_new_trader(tmp_path: Path) -> No
         assert sorted(a.pop("route")) == sorted(b.pop("route"))  # re-scheduled from the journal: order may differ
         assert a == b and not new.alive
         assert sorted(new.holdings()) == sorted(old.holdings())
+
+
+def test_stable_state_taken_mid_run_is_recovered_whole() -> None:
+    """At every step of a faulty run (awards out, tokens held or in flight, announcements pending), a fresh
+    trader that recovers a trader's stable state gives back the same stable state, down and ready to restart
+    (a rover with the same tasks)."""
+    from marsmarket.bus.sim import Faults
+
+    problem = mars(2, rocks=8, rovers=3)
+    s = MarketSession(problem, "otrand", 1, seed=2, faults=Faults(loss=0.2, delay=3.0, seed=2))
+    seen: set[str] = set()
+    for _ in range(100):
+        more = s.step()
+        twin = MarketSession(problem, "otrand", 1, seed=2)  # a new process: traders that hold nothing yet
+        for name, old in s.traders.items():
+            state = old.stable()
+            new = twin.traders[name]
+            new.recover(state)
+            assert new.stable() == state and not new.alive
+            if name in problem.rover_index:  # a rover journals its route too
+                assert sorted(new.holdings()) == sorted(old.holdings())
+            seen |= {k for k, v in state.items() if v}
+        if not more:
+            break
+    assert {"outbox", "holding", "outgoing", "parked", "announce", "entries"} <= seen
