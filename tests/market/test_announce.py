@@ -64,3 +64,24 @@ def test_a_blocked_market_retries_at_most_once_per_ring_of_auctions() -> None:
         if not s.step():
             break
     assert s.quiescent
+
+
+def test_an_announcement_reaching_a_trader_with_new_business_wakes_the_market() -> None:
+    """The OpTrader hears the quiescence announcement while it holds a task again (as if it came back after
+    the detecting round): it wakes the market, which sells the task and ends quiescent with every task on a
+    rover."""
+    s = _quiescent()
+    q = s.announced
+    assert q is not None and q.detector != s.op.name
+    rover = next(r for r in s.robots if r.holdings())
+    task = rover.holdings()[0]
+    rover.scheduler.remove(s.problem.task_index[task])  # the task is the OpTrader's again, unannounced
+    s.op.hold(task)
+    s.op.dirty, s.op.parked = True, None
+    s.bus.send(q.detector, s.op.name, q)
+    s.check_done()
+    for _ in range(100):
+        if not s.step():
+            break
+    assert s.quiescent and s.announced is not None and s.announced.epoch == q.epoch + 1
+    assert not s.op.holdings() and sorted(t for r in s.robots for t in r.holdings()) == sorted(s.problem.task_index)

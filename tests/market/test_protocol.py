@@ -38,3 +38,14 @@ def test_seller_revived_with_an_unacknowledged_award_resends_it(sync: str, seed:
     assert res.quiescent and res.pending == () and session.in_flight() == []
     assert res.ledger_balanced
     assert sorted(t for seq in res.plan.routes.values() for t in seq) == sorted(t.id for t in p.tasks)
+
+
+def test_timeouts_rise_to_a_round_trip_above_the_ack_timeout() -> None:
+    """Every round trip (3 s) is above the ack timeout (1 s), so every first send is resent before its answer
+    comes: by Karn's rule no such answer is a sample, yet the timeouts still rise above the round trip (an
+    answer after resends keeps the backed-off timeout), and the market ends quiescent."""
+    s = MarketSession(mars(1, rocks=6, rovers=3), "otnorm", 1, seed=1, config=MarketConfig(latency=1.5))
+    assert s.config.ack_timeout < 2 * 1.5
+    assert s.run().quiescent
+    timers = [t for trader in s.traders.values() for t in trader.timers.values()]
+    assert timers and all(t.estimate > 2 * 1.5 for t in timers)
