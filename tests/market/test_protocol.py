@@ -49,3 +49,30 @@ def test_timeouts_rise_to_a_round_trip_above_the_ack_timeout() -> None:
     assert s.run().quiescent
     timers = [t for trader in s.traders.values() for t in trader.timers.values()]
     assert timers and all(t.estimate > 2 * 1.5 for t in timers)
+
+
+class _RoverAuctions(MarketMonitor):
+    """Keeps every closed auction of a rover (not the OpTrader)."""
+
+    def __init__(self) -> None:
+        self.records: list[object] = []
+
+    def on_auction_close(self, session, record) -> None:  # type: ignore[no-untyped-def]
+        if record.auctioneer != OPTRADER:
+            self.records.append(record)
+
+
+@pytest.mark.parametrize("mode", ["otnorm", "otrand"])
+def test_in_a_rovers_auction_every_bidder_prices_every_task_it_can_do(mode: str) -> None:
+    """A rover sells the single most profitable of all bids, so it asks for every price: each bid in its
+    auction prices each offered task the bidder can do (the OpTrader asks for only the MAPA lowest)."""
+    mon = _RoverAuctions()
+    s = MarketSession(mars(0, rocks=10, rovers=3), mode, 2, seed=0, monitor=mon)
+    s.run()
+    p = s.problem
+    multi = [r for r in mon.records if any(len(b.prices) > 1 for b in r.bids.values())]  # type: ignore[attr-defined]
+    assert multi, "no rover auction drew a bid on two tasks"
+    for rec in mon.records:
+        for bidder, bid in rec.bids.items():  # type: ignore[attr-defined]
+            able = {t for t in rec.offered if p.capable[p.rover_index[bidder], p.task_index[t]]}  # type: ignore[attr-defined]
+            assert {t for t, _ in bid.prices} == able
