@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 from marsmarket.market import MarketConfig, MarketSession
+from marsmarket.market.messages import token_key
 from marsmarket.scenarios import mars
 
 
@@ -29,8 +30,8 @@ def test_a_quiescent_market_falls_silent_once_everyone_acknowledged() -> None:
 
 @pytest.mark.parametrize("sync", ["round-robin", "async"])
 def test_any_parked_trader_can_wake_the_market(sync: str) -> None:
-    """Woken after quiescence, by the detector or by any other trader, the market starts a new epoch and
-    ends quiescent again with the same plan."""
+    """Woken after quiescence, by the detector or by any other trader, the market starts a new epoch (whose
+    token unparks whoever takes it) and ends quiescent again with the same plan."""
     first = _quiescent(sync)
     plan, q = first.plan(), first.announced
     assert q is not None
@@ -40,7 +41,10 @@ def test_any_parked_trader_can_wake_the_market(sync: str) -> None:
         s.check_done()
         assert not s.done
         for _ in range(100):
-            if not s.step():
+            more = s.step()
+            for t in s.traders.values():  # a trader that took a newer token is no longer parked on the old news
+                assert t.parked is None or t.seen is None or token_key(t.parked) >= t.seen, (name, t.name)
+            if not more:
                 break
         assert s.quiescent and s.announced is not None and s.announced.epoch == q.epoch + 1, name
         assert s.plan() == plan

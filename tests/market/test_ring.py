@@ -1,0 +1,35 @@
+"""The token ring: a silent peer is skipped after its tries, and tried once per pass while it stays silent."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from marsmarket.bus.sim import Envelope
+from marsmarket.market import MarketMonitor, MarketSession
+from marsmarket.market.messages import YourTurn, token_key
+from marsmarket.scenarios import mars
+
+
+class _LostTokens(MarketMonitor):
+    """Counts the copies of each token lost to a rover whose radio is off."""
+
+    def __init__(self, rover: str) -> None:
+        self.rover = rover
+        self.copies: Counter[tuple[object, ...]] = Counter()
+
+    def on_drop(self, session: MarketSession, env: Envelope, reason: str) -> None:  # type: ignore[override]
+        if env.recipient == self.rover and isinstance(env.message, YourTurn):
+            self.copies[token_key(env.message)] += 1
+
+
+def test_a_silent_peer_is_skipped_after_its_tries_then_tried_once_per_pass() -> None:
+    """The first token to a rover whose radio is off is sent token_tries times before the holder skips it;
+    every later token finds it marked down and is sent once."""
+    mon = _LostTokens("r2")
+    s = MarketSession(mars(1, rocks=6, rovers=3), "otnorm", 1, seed=1, monitor=mon)
+    s.bus.set_radio("r2", False)
+    s.start()
+    s.sim.run_until(3000.0)
+    per_token = [mon.copies[k] for k in sorted(mon.copies)]
+    assert len(per_token) > 3
+    assert per_token[0] == s.config.token_tries and set(per_token[1:]) == {1}
