@@ -16,15 +16,17 @@ def _quiescent(sync: str = "round-robin") -> MarketSession:
     return s
 
 
-def test_a_quiescent_market_falls_silent_once_everyone_acknowledged() -> None:
+def test_a_quiescent_market_falls_silent_for_good_once_everyone_acknowledged() -> None:
     """After the announcement every peer acknowledges it and the detector stops resending: nothing more is
-    sent on the bus, however long the clock runs."""
+    sent on the bus, however long the clock runs (many watchdog periods)."""
     s = _quiescent()
     ack = s.config.ack_timeout
     s.sim.run_until(s.sim.now + 5 * ack)  # answers still in flight arrive
     sent = s.bus.sent
     s.sim.run_until(s.sim.now + 100 * ack)
     assert s.bus.sent == sent
+    s.sim.run_until(s.sim.now + 50 * max(t.regenerate_after() for t in s.traders.values()))
+    assert s.bus.sent == sent  # nor does a parked trader's watchdog regenerate the token
     assert all(t.parked == s.announced for t in s.traders.values())
 
 
