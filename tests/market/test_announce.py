@@ -31,7 +31,7 @@ def test_a_quiescent_market_falls_silent_for_good_once_everyone_acknowledged() -
 
 
 @pytest.mark.parametrize("sync", ["round-robin", "async"])
-def test_any_parked_trader_can_wake_the_market(sync: str) -> None:
+def test_any_parked_trader_can_wake_the_market_and_the_new_token_unparks_the_others(sync: str) -> None:
     """Woken after quiescence, by the detector or by any other trader, the market starts a new epoch (whose
     token unparks whoever takes it) and ends quiescent again with the same plan."""
     first = _quiescent(sync)
