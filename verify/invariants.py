@@ -53,10 +53,12 @@ from marsmarket.market.result import MarketMonitor, MarketResult
 from marsmarket.market.robotrader import RoboTrader
 from marsmarket.market.turns import OPTRADER, Sync
 from marsmarket.problem import Problem
-from verify.bundle_checks import brute_bundle_cost, bundle_bid_violations, bundle_move_violations
+from verify.bundle_checks import bundle_bid_violations, bundle_move_violations
 from verify.plans import check_plan
 from verify.quiescence import QuiescenceBound, quiescence_bound
+from verify.robot_clearing import RobotClearingChecks
 from verify.state import capability_violations, ledger_violations, ownership_violations, pending_awards
+from verify.swap_checks import swap_bid_violations, swap_take_violations
 from verify.violations import InvariantViolation, Violation
 
 if TYPE_CHECKING:
@@ -99,7 +101,7 @@ def insertion_costs(problem: Problem, rover: int, route: tuple[int, ...], tasks:
     return out
 
 
-class MarketInvariants(MarketMonitor):
+class MarketInvariants(RobotClearingChecks, MarketMonitor):
     """Checks the market protocol after every message and at the end.
 
     Parameters
@@ -185,9 +187,10 @@ class MarketInvariants(MarketMonitor):
         self._extend(capability_violations(session))
 
     def _trade_part(self, session: MarketSession, award: Award, delta: float) -> None:
+        """One trader's real travel change for a trade; a swap has three (seller, buyer, seller again)."""
         parts = self._trade.setdefault(award.award, [])
         parts.append(delta)
-        if len(parts) != 2:
+        if len(parts) != (3 if award.exchange else 2):
             return
         total = parts[0] + parts[1]
         eps = session.config.epsilon
@@ -266,6 +269,10 @@ class MarketInvariants(MarketMonitor):
             call, routes = self._calls[(env_recipient, bid.auction, bid.bidder)]
             self.stats["bundle_bids"] += len(bid.bundles)
             self._extend(bundle_bid_violations(p, call, bid, routes, eps))
+        if bid.swaps:
+            call, routes = self._calls[(env_recipient, bid.auction, bid.bidder)]
+            self.stats["swap_offers"] += len(bid.swaps)
+            self._extend(swap_bid_violations(p, call, bid, routes, eps))
         prices = dict(bid.prices)
         if not any(
             q.keys() == prices.keys() and all(abs(prices[t] - (c + eps)) <= _tol(c) for t, c in q.items())
@@ -295,10 +302,17 @@ class MarketInvariants(MarketMonitor):
         if taken:  # the buyer took it now
             self.stats["takes"] += 1
             self.stats["bundle_takes"] += bool(award.bundle)
+            trade = self._awards.get(award.answers, award)  # a return award is part of its swap
+            if award.exchange:  # a swap: its return award must be out now, with the task given back
+                back = next((a for a in buyer.outbox.values() if a.answers == award.award), None)
+                self._extend(swap_take_violations(session.problem, award, before, after, back))
+                self.stats["swap_takes"] += 1
+                if back is not None:
+                    self._awards[back.award] = back
+            self.stats["swap_returns"] += bool(award.answers)
             if award.seller != OPTRADER:
-                self._trade_part(
-                    session, award, self._travel(session, buyer.name, after) - self._travel(session, buyer.name, before)
-                )
+                delta = self._travel(session, buyer.name, after) - self._travel(session, buyer.name, before)
+                self._trade_part(session, trade, delta)
 
     def on_auction_open(self, session: MarketSession, record: AuctionRecord) -> None:
         """The auctioneer offers only what it holds (and the OpTrader only what some rover can do)."""
@@ -342,7 +356,9 @@ class MarketInvariants(MarketMonitor):
             else:
                 bid = record.bids.get(a.buyer)
                 bid_price = None if bid is None else (
-                    dict(bid.bundles).get(a.tasks) if a.bundle else dict(bid.prices).get(a.task)
+                    dict(bid.bundles).get(a.tasks) if a.bundle
+                    else {(t, u): q for t, u, q in bid.swaps}.get((a.task, a.exchange)) if a.exchange
+                    else dict(bid.prices).get(a.task)
                 )  # fmt: skip
                 if bid_price != a.price:
                     self._report(
@@ -381,59 +397,6 @@ class MarketInvariants(MarketMonitor):
         tasks = [t for a in rec.awards for t in a.tasks]
         if len(set(tasks)) != len(tasks):
             self._report("award", f"OpTrader auction {rec.auction} awarded a task twice")
-
-    def _close_robotrader(self, session: MarketSession, rec: AuctionRecord) -> None:
-        p, seller = session.problem, rec.auctioneer
-        if len(rec.awards) > 1:
-            self._report(
-                "robot_awards", f"{seller!r} sold {len(rec.awards)} tasks in auction {rec.auction} (at most 1)"
-            )
-        before = self._routes[seller]
-        k = p.rover_index[seller]
-        for a in rec.awards:
-            self.stats["trades"] += 1
-            self.stats["bundle_trades"] += bool(a.bundle)
-            js = [p.task_index[t] for t in a.tasks]
-            if not set(js) <= set(before):
-                self._report("award", f"{seller!r} sold task(s) {a.label!r} it did not hold", a.task, seller)
-                continue
-            if a.bundle and a.tasks not in rec.bundles:
-                self._report("award", f"{seller!r} sold bundle {a.label!r} it did not offer", a.task, seller)
-            saving = p.route_cost(k, list(before)) - p.route_cost(k, [i for i in before if i not in js])
-            reserve = rec.bundle_reserves.get(a.tasks, -math.inf) if a.bundle else rec.reserves.get(a.task, -math.inf)
-            if abs(reserve - saving) > _tol(saving):
-                self._report(
-                    "reserve",
-                    f"{seller!r} recorded reserve {reserve} for {a.task!r}, splice saving is {saving}",
-                    a.task,
-                    seller,
-                )
-            if not (a.price < reserve and a.price < saving + _tol(saving)):
-                self._report(
-                    "reserve", f"{seller!r} sold {a.task!r} at {a.price} >= its reserve {saving:.9g}", a.task, seller
-                )
-            eps = session.config.epsilon
-            key = (rec.auctioneer, rec.auction, a.buyer)
-            if a.bundle:  # the buyer's price for all of it, on a route it had when called
-                kb = p.rover_index[a.buyer]
-                quoted = [brute_bundle_cost(p, kb, r, js) for r in self._calls.get(key, (None, []))[1]]
-            else:
-                quoted = [q[a.task] for q in self._quotes.get(key, []) if a.task in q]
-            match = [c for c in quoted if abs(c + eps - a.price) <= _tol(c)]
-            if not match:
-                self._report(
-                    "epsilon", f"trade {a.award}: price {a.price} is no quote of {a.buyer!r} + epsilon", a.task
-                )
-            elif saving - match[0] <= eps - _tol(eps):
-                self._report(
-                    "epsilon",
-                    f"trade {a.award} of {a.task!r} lowers the estimated cost by {saving - match[0]:.9g} s "
-                    f"<= epsilon {eps:g}",
-                    a.task,
-                    a.buyer,
-                )
-            after = tuple(session.traders[seller].scheduler.route)  # type: ignore[attr-defined]
-            self._trade_part(session, a, self._travel(session, seller, after) - self._travel(session, seller, before))
 
     def on_end(self, session: MarketSession, result: MarketResult) -> None:
         """Final state: ledger, quiescence, plan; and the fault-free bounds."""

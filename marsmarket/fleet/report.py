@@ -84,7 +84,7 @@ def _executed(node: OpNode, reports: dict[str, dict[str, Any]], planned: Plan, e
     end = max([*ends, *learned.values()], default=quiet_at)
     known = set(op.known)
     lost = set(op.lost())
-    dead = set(op.dead) | node.fenced
+    dead = set(op.dead)
     holders = {t: r for r, st in node.status.items() for t in st.holdings}
     lost |= {t for t in known - set(op.done) if holders.get(t) in dead}
     unfinished = sorted(known - set(op.done) - lost, key=problem.task_index.__getitem__)
@@ -105,7 +105,8 @@ def _executed(node: OpNode, reports: dict[str, dict[str, Any]], planned: Plan, e
         "execution_time": end - quiet_at,
         "planned_cost": c.total,
         "planned_makespan": c.makespan,
-        "deaths": list(op.deaths),
+        "deaths": sorted(set(op.deaths) & set(op.dead)),  # a rover declared dead that rejoined never died
+        "declared_dead": list(op.deaths),
         "obstacles": node.options.mission.obstacles,
         "stopped": node.stopped,
         "completions": dict(Counter(e["task"] for e in events if e["event"] == "complete")),
@@ -127,7 +128,8 @@ def fleet_result(node: OpNode, mine: dict[str, Any], wall_time: float, market_wa
             fq = rep.get("first_quiet") if rep is not None else None
             planned_routes[r] = tuple(fq["holdings"]) if fq else tuple(node.planned.get(r, ()))
         else:
-            planned_routes[r] = tuple(rep["holdings"]) if rep is not None and not rep.get("fenced") else ()
+            # a rover still declared dead holds nothing: the OpTrader sold its tasks again
+            planned_routes[r] = tuple(rep["holdings"]) if rep is not None and r not in op.dead else ()
     plan = Plan(planned_routes)
     quiets = [s["first_quiet"]["t"] for s in states if s.get("first_quiet")]
     quiet_at = min(quiets) if quiets else None
@@ -142,7 +144,8 @@ def fleet_result(node: OpNode, mine: dict[str, Any], wall_time: float, market_wa
     counts = merge_counts(states)
     result = MarketResult(
         problem=problem, plan=plan, mode=op.mode.value, mapa=op.mapa, seed=o.seed, epsilon=o.config.epsilon,
-        scheduler=o.config.scheduler.kind, sync=op.sync.value, auctions=sum(s["auctions"] for s in states),
+        scheduler=o.config.scheduler.kind, sync=op.sync.value, clearing=o.config.clearing,
+        contracts=o.config.contracts, auctions=sum(s["auctions"] for s in states),
         awards=awards, op_awards=op.awards_made, trades=awards - op.awards_made,
         rejected=sum(s["rejected"] for s in states), rounds=max(s["rounds"] for s in states),
         turns=max(s["turns"] for s in states), quiescent=quiescent,
@@ -165,12 +168,11 @@ def fleet_result(node: OpNode, mine: dict[str, Any], wall_time: float, market_wa
         processes=[
             {"agent": s["agent"], "role": "optrader" if s["agent"] == OPTRADER else "rover", "pid": s.get("pid"),
              "cpu_user": s["cpu_user"], "cpu_system": s["cpu_system"], "max_rss_kb": s["max_rss_kb"],
-             "messages": s["messages"], "fenced": s.get("fenced", ""), "restored": s.get("restored", False),
+             "messages": s["messages"], "restored": s.get("restored", False),
              "journal_writes": s.get("journal_writes", 0)}
             for s in states
         ],
         not_reported=sorted(set(node.robots) - set(reports)),
-        fenced=sorted(node.fenced),
         gone=[{"agent": a, "t": t} for a, t in node.presence.gone],
         stopped=node.stopped,
         trace=events,
