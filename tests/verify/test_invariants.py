@@ -244,10 +244,10 @@ def test_planted_markup_on_one_price_of_a_bid_is_caught(monkeypatch: pytest.Monk
     orig = robotrader.RoboTrader._prices
 
     def one_off(self: robotrader.RoboTrader, call: object) -> object:
-        singles, bundles = orig(self, call)  # type: ignore[arg-type]
+        singles, *rest = orig(self, call)  # type: ignore[arg-type]
         if len(singles) > 1:
             singles = (*singles[:-1], (singles[-1][0], singles[-1][1] + 1.0))
-        return singles, bundles
+        return (singles, *rest)
 
     monkeypatch.setattr(robotrader.RoboTrader, "_prices", one_off)
     mon = MarketInvariants()
