@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from typing import Any
 
@@ -118,8 +117,26 @@ def finish(args: argparse.Namespace, result: dict[str, Any], problem: Problem) -
         text.append(f"  executed {n} tasks, {lost} lost, {unfinished} unfinished, deaths {deaths or 'none'}; {verdict}")
         status = status or (0 if ok else 1)
     if args.trace:
-        from marsmarket.output import write_output
-
-        write_output(args.trace, "".join(json.dumps(e, separators=(",", ":")) + "\n" for e in events))
+        _write_trace(args.trace, events, result, problem)
     emit(args, result, "\n".join(text))
     return status
+
+
+def _write_trace(path: str, events: list[dict[str, Any]], result: dict[str, Any], problem: Problem) -> None:
+    """The agents' events as a mission trace (:mod:`marsmarket.formats.trace`: header, events, end record).
+
+    The agents number their events each on its own, so they are numbered
+    again here, in time order; a networked run records no poses.
+    """
+    from marsmarket.formats.trace import header
+    from marsmarket.io import problem_to_dict
+    from marsmarket.market.turns import OPTRADER
+    from marsmarket.stack.trace import Trace, write_trace
+
+    keys = ("mode", "mapa", "seed", "sync", "clearing", "contracts", "pricing", "transport", "faults")
+    mission = {"optrader": OPTRADER, "craters": [], **{k: result[k] for k in keys if k in result}}
+    trace = Trace(header(problem_to_dict(problem), mission))
+    for e in sorted(events, key=lambda e: e["t"]):
+        fields = {k: v for k, v in e.items() if k not in ("t", "seq", "event")}
+        trace.add(e["t"], e["event"], **fields)
+    write_trace(trace, path)

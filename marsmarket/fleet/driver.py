@@ -38,6 +38,7 @@ from typing import Any
 
 from marsmarket.bus.keys import TEAM_FILE, key_filename, write_team
 from marsmarket.errors import InputError
+from marsmarket.formats.trace import parse_trace
 from marsmarket.market.turns import OPTRADER
 from marsmarket.problem import Problem
 
@@ -274,8 +275,8 @@ class _Fleet:
         if op.status is None or os.waitstatus_to_exitcode(op.status) not in (0, 1) or not text:
             raise RuntimeError(f"the OpTrader's process failed ({op.describe().get('exit')})")
         result: dict[str, Any] = json.loads(text[-1])
-        with open(self.trace, encoding="utf-8") as fh:
-            result["trace"] = [json.loads(line) for line in fh if line.strip()]
+        with open(self.trace, encoding="utf-8") as fh:  # the OpTrader's trace file: header, events, end record
+            result["trace"] = [dict(e) for e in parse_trace(fh.read().splitlines(), self.trace).events]
         for c in self.children:
             if not c.wait(5.0):
                 c.stop()
