@@ -58,10 +58,16 @@ def _brute(problem: Problem, rover: int, route: tuple[int, ...], tasks: tuple[in
 
 
 def bundle_bid_violations(
-    problem: Problem, call: CallForBids, bid: Bid, routes: Sequence[tuple[int, ...]], epsilon: float
+    problem: Problem,
+    call: CallForBids,
+    bid: Bid,
+    routes: Sequence[tuple[int, ...]],
+    epsilon: float,
+    searched: bool = False,
 ) -> list[Violation]:
     """A bid's bundles: of offered tasks, within the invited size and the bounded pool, each priced at one
-    exact insertion of the whole bundle (on a route the bidder had when called) + epsilon."""
+    exact insertion of the whole bundle (on a route the bidder had when called) + epsilon, or, when
+    ``searched`` (WHISTLING pricing), at most that."""
     out = []
     offered = set(call.tasks)
     invited = {tuple(b) for b in call.bundles}
@@ -82,12 +88,15 @@ def bundle_bid_violations(
             continue
         idx = [problem.task_index[t] for t in ts]
         costs = [brute_bundle_cost(problem, k, r, idx) for r in routes]
-        if not any(abs(price - (c + epsilon)) <= _tol(c) for c in costs):
+        if not any(
+            price <= c + epsilon + _tol(c) if searched else abs(price - (c + epsilon)) <= _tol(c) for c in costs
+        ):
             out.append(
                 Violation(
                     "bid_price",
                     f"{bid.bidder!r} bid {price} on bundle {'+'.join(ts)}; one insertion of all of it costs "
-                    f"{costs[0] if costs else math.nan} + epsilon {epsilon:g}",
+                    f"{costs[0] if costs else math.nan} + epsilon {epsilon:g}"
+                    + (" (a WHISTLING price is at most that)" if searched else ""),
                     rover=bid.bidder,
                 )
             )

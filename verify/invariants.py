@@ -12,11 +12,16 @@ fault:
   they can do; the ledger differs by exactly the pending prices;
 * bids: every bid answers a call the bidder received, names only tasks it can
   do, and prices each at its cheapest-insertion cost at that moment plus
-  epsilon;
+  epsilon (with WHISTLING pricing, ``MarketConfig.pricing = "whistling"``:
+  at most that, and at most ``best`` prices);
+* commitments: a buyer that takes an award (not a mandatory one) adds at
+  most the price minus epsilon to its real route cost, and a seller saves
+  at least its recorded reserve (the scheduler keeps the route it priced);
 * clearing: the OpTrader awards at most MAPA tasks per auction, one per
   bidder, each at the winner's bid (or at price 0 in random mode); a
   RoboTrader sells at most one task, to a bidder at its bid, strictly below
-  the reserve (its splice-removal saving, recomputed here), and the trade
+  the reserve (its splice-removal saving, recomputed here; with WHISTLING
+  pricing at least that and at most what the sale really saved), and the trade
   lowers the traders' own estimate of total cost (reserve - quoted cost) by
   more than epsilon;
 * at the end: with nothing pending the ledger balances, a quiescent run has
@@ -97,6 +102,18 @@ def insertion_costs(problem: Problem, rover: int, route: tuple[int, ...], tasks:
     out[~problem.capable[rover, tasks]] = np.inf
     out[np.isin(tasks, route)] = np.inf
     return out
+
+
+def _searched(session: MarketSession) -> bool:
+    """Whether the rovers price with WHISTLING (prices at most the insertion ones, not equal)."""
+    return session.config.pricing == "whistling"
+
+
+def _static(rover: RoboTrader) -> bool:
+    """Whether the rover prices from its start (a rover executing prices from where it is)."""
+    sched = rover.scheduler
+    geo = getattr(sched, "geo", None)
+    return geo is None or geo.start_dist is rover.problem.start_dist
 
 
 class MarketInvariants(MarketMonitor):
@@ -235,7 +252,7 @@ class MarketInvariants(MarketMonitor):
         route = self._routes.get(trader.name, tuple(trader.scheduler.route))
         costs = insertion_costs(p, p.rover_index[trader.name], route, idx)
         quote = {t: float(c) for t, c in zip(ids, costs.tolist(), strict=True) if c < math.inf}
-        if 0 < call.best < len(quote):  # asked for only its lowest prices (ties by task order)
+        if 0 < call.best < len(quote) and not _searched(session):  # only its lowest (ties by task order)
             eps = session.config.epsilon
             lowest = sorted(quote, key=lambda t: (quote[t] + eps, p.task_index[t]))[: call.best]
             quote = {t: quote[t] for t in lowest}
@@ -265,8 +282,11 @@ class MarketInvariants(MarketMonitor):
         if bid.bundles:
             call, routes = self._calls[(env_recipient, bid.auction, bid.bidder)]
             self.stats["bundle_bids"] += len(bid.bundles)
-            self._extend(bundle_bid_violations(p, call, bid, routes, eps))
+            self._extend(bundle_bid_violations(p, call, bid, routes, eps, _searched(session)))
         prices = dict(bid.prices)
+        if _searched(session):
+            self._check_searched_bid(bid, prices, quotes, eps, env_recipient)
+            return
         if not any(
             q.keys() == prices.keys() and all(abs(prices[t] - (c + eps)) <= _tol(c) for t, c in q.items())
             for q in quotes
@@ -283,6 +303,24 @@ class MarketInvariants(MarketMonitor):
                 bid.bidder,
             )
 
+    def _check_searched_bid(
+        self, bid: Bid, prices: dict[str, float], quotes: list[dict[str, float]], eps: float, auctioneer: str
+    ) -> None:
+        """A WHISTLING-priced bid: at most ``best`` prices, each at most the cheapest insertion + epsilon."""
+        call = self._calls.get((auctioneer, bid.auction, bid.bidder))
+        best = call[0].best if call is not None else 0
+        if 0 < best < len(prices):
+            self._report("bid", f"rover {bid.bidder!r} sent {len(prices)} prices, asked for {best}", rover=bid.bidder)
+        for task, price in prices.items():
+            if not any(task in q and price <= q[task] + eps + _tol(q[task]) for q in quotes):
+                self._report(
+                    "bid_price",
+                    f"rover {bid.bidder!r} bid {price} on {task!r} in auction {bid.auction}: above its cheapest "
+                    f"insertion {quotes[0].get(task)} + epsilon {eps:g} (a WHISTLING price is at most that)",
+                    task,
+                    bid.bidder,
+                )
+
     def _check_award_delivery(self, session: MarketSession, buyer: RoboTrader, award: Award) -> None:
         known = self._awards.get(award.award)
         if known is None or known != award:
@@ -294,6 +332,17 @@ class MarketInvariants(MarketMonitor):
         self._extend(found)
         if taken:  # the buyer took it now
             self.stats["takes"] += 1
+            k = session.problem.rover_index[buyer.name]
+            added = session.problem.route_cost(k, list(after)) - session.problem.route_cost(k, list(before))
+            eps = session.config.epsilon
+            if not award.mandatory and added > award.price - eps + _tol(award.price) and _static(buyer):
+                self._report(
+                    "commitment",
+                    f"{buyer.name!r} took {award.label!r} at {award.price} but its route cost rose by {added:.9g} s "
+                    f"(more than the price - epsilon {eps:g})",
+                    award.task,
+                    buyer.name,
+                )
             self.stats["bundle_takes"] += bool(award.bundle)
             if award.seller != OPTRADER:
                 self._trade_part(
@@ -401,7 +450,19 @@ class MarketInvariants(MarketMonitor):
                 self._report("award", f"{seller!r} sold bundle {a.label!r} it did not offer", a.task, seller)
             saving = p.route_cost(k, list(before)) - p.route_cost(k, [i for i in before if i not in js])
             reserve = rec.bundle_reserves.get(a.tasks, -math.inf) if a.bundle else rec.reserves.get(a.task, -math.inf)
-            if abs(reserve - saving) > _tol(saving):
+            after = tuple(session.traders[seller].scheduler.route)  # type: ignore[attr-defined]
+            if _searched(session):  # a WHISTLING reserve: at least the splice saving, at most the real one
+                real = p.route_cost(k, list(before)) - p.route_cost(k, list(after))
+                if not saving - _tol(saving) <= reserve <= real + _tol(real):
+                    self._report(
+                        "reserve",
+                        f"{seller!r} recorded reserve {reserve} for {a.label!r}: not between its splice saving "
+                        f"{saving:.9g} and what the sale saved it {real:.9g}",
+                        a.task,
+                        seller,
+                    )
+                saving = reserve
+            elif abs(reserve - saving) > _tol(saving):
                 self._report(
                     "reserve",
                     f"{seller!r} recorded reserve {reserve} for {a.task!r}, splice saving is {saving}",
@@ -414,6 +475,11 @@ class MarketInvariants(MarketMonitor):
                 )
             eps = session.config.epsilon
             key = (rec.auctioneer, rec.auction, a.buyer)
+            if _searched(session):  # the bid was checked against the quotes; the sale lowers the estimated
+                self._trade_part(
+                    session, a, self._travel(session, seller, after) - self._travel(session, seller, before)
+                )
+                continue  # cost by reserve - (price - epsilon) > epsilon since price < reserve
             if a.bundle:  # the buyer's price for all of it, on a route it had when called
                 kb = p.rover_index[a.buyer]
                 quoted = [brute_bundle_cost(p, kb, r, js) for r in self._calls.get(key, (None, []))[1]]
@@ -432,7 +498,6 @@ class MarketInvariants(MarketMonitor):
                     a.task,
                     a.buyer,
                 )
-            after = tuple(session.traders[seller].scheduler.route)  # type: ignore[attr-defined]
             self._trade_part(session, a, self._travel(session, seller, after) - self._travel(session, seller, before))
 
     def on_end(self, session: MarketSession, result: MarketResult) -> None:

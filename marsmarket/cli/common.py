@@ -302,6 +302,13 @@ def add_market_options(p: argparse.ArgumentParser, mode: bool = True) -> None:
         default="single",
         help="RoboTrader contracts: single tasks (the paper's) or also bundles of two adjacent tasks",
     )
+    p.add_argument(
+        "--pricing",
+        choices=["insertion", "whistling"],
+        default="insertion",
+        help="how schedulers price bids and reserves: cheapest insertion / splice, or their WHISTLING search "
+        "(needs --scheduler whistling)",
+    )
 
 
 def market_config(args: argparse.Namespace) -> Any:
@@ -318,6 +325,7 @@ def market_config(args: argparse.Namespace) -> Any:
         sync=args.sync,
         clearing=args.clearing,
         contracts=args.contracts,
+        pricing=args.pricing,
     )
 
 

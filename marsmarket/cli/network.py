@@ -60,7 +60,8 @@ def network_config(args: argparse.Namespace) -> Any:
     try:
         return MarketConfig(epsilon=args.epsilon, auction_seconds=args.auction_seconds, latency=LATENCY,
                             ack_timeout=args.ack_timeout, token_tries=args.token_tries, scheduler=spec,
-                            sync=args.sync)  # fmt: skip
+                            sync=args.sync, clearing=args.clearing, contracts=args.contracts,
+                            pricing=args.pricing)  # fmt: skip
     except InputError as exc:
         raise InputError(exc.problem, field=f"--{(exc.field or 'arguments').replace('_', '-')}") from None
 

@@ -105,7 +105,7 @@ def compare(
 
     timed: list[tuple[str, float | None, float, str, Plan | None]] = []
     config = config or MarketConfig()
-    paper = replace(config, clearing="paper", contracts="single")
+    paper = replace(config, clearing="paper", contracts="single", pricing="insertion")
     runs = [(paper, "")] + ([] if config.paper_rules else [(config, f"+{config.contract_label}")])
     for cfg, suffix in runs:  # the paper's rows keep the paper's rules; new contracts get extra rows
         for mode in modes:

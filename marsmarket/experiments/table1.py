@@ -194,7 +194,7 @@ def table1_spec(
     combos = tuple(cells) if cells is not None else spec_cells([m.value for m in (*MODES, Mode.BASELINE)], MAPAS)
     seeds = (seed,) if same_field else tuple(seed + i for i in range(trials))
     config = config or MarketConfig()
-    variants = [Variant("table1", replace(config, clearing="paper", contracts="single"))]
+    variants = [Variant("table1", replace(config, clearing="paper", contracts="single", pricing="insertion"))]
     if not config.paper_rules:  # the paper's rows keep the paper's rules; the new contracts get extra rows
         variants.append(Variant(config.contract_label, config))
     params = (("rocks", (rocks,)), ("rovers", (rovers,)), *((k, (float(v),)) for k, v in (field or {}).items()))

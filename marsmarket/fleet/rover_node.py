@@ -127,7 +127,9 @@ class RoverNode(Node):
         k = problem.rover_index[name]
         streams, waits = seeds(start.seed, problem.n_rovers)
         cfg, m = start.config, start.mission
-        scheduler = make_scheduler(cfg.scheduler, Geometry(problem), k, np.random.default_rng(streams[1 + k]))
+        scheduler = make_scheduler(
+            cfg.scheduler, Geometry(problem), k, np.random.default_rng(streams[1 + k]), cfg.pricing
+        )
         team = Team(tuple(r.id for r in problem.rovers))
         agent = RoverAgent(
             name, self.clock, self.bus, Account(name), cfg, team, Mode.parse(start.mode), problem, scheduler,

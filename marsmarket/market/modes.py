@@ -6,10 +6,11 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 
 from marsmarket.errors import InputError
+from marsmarket.scheduling.pricing import PRICINGS
 from marsmarket.scheduling.scheduler import SchedulerSpec
 from marsmarket.validate import integer, number
 
-__all__ = ["CLEARINGS", "CONTRACTS", "MODES", "MarketConfig", "Mode"]
+__all__ = ["CLEARINGS", "CONTRACTS", "MODES", "PRICINGS", "MarketConfig", "Mode"]
 
 
 class Mode(StrEnum):
@@ -114,6 +115,12 @@ class MarketConfig:
         What a RoboTrader sells: ``"single"`` tasks (the paper's) or also
         ``"bundle"`` s of two tasks adjacent on its route
         (:mod:`marsmarket.market.bundles`).
+    pricing
+        How a rover's scheduler prices bids and reserves: ``"insertion"``
+        (cheapest insertion and splice removal, then re-optimised) or
+        ``"whistling"`` (what its WHISTLING search finds with and without
+        the task, keeping the route it priced:
+        :mod:`marsmarket.scheduling.pricing`; needs the whistling scheduler).
 
     Examples
     --------
@@ -136,28 +143,33 @@ class MarketConfig:
     token_tries: int = 6
     clearing: str = "paper"
     contracts: str = "single"
+    pricing: str = "insertion"
 
     @property
     def paper_rules(self) -> bool:
-        """Whether the contracts and the clearing are the paper's (single tasks, one per bidder)."""
-        return self.clearing == "paper" and self.contracts == "single"
+        """Whether the contracts, the clearing and the pricing are Table 1's (single tasks, one per
+        bidder, insertion prices)."""
+        return self.clearing == "paper" and self.contracts == "single" and self.pricing == "insertion"
 
     @property
     def contract_label(self) -> str:
-        """A short name of the contracts and clearing (``paper``, ``combinatorial``, ``bundle``,
-        ``combinatorial+bundle``), for extra rows of tables.
+        """A short name of the contracts, clearing and pricing (``paper``, ``combinatorial``, ``bundle``,
+        ``combinatorial+bundle``, ``whistling``, ...), for extra rows of tables.
 
         Examples
         --------
         >>> MarketConfig(clearing="combinatorial", contracts="bundle").contract_label
         'combinatorial+bundle'
+        >>> MarketConfig(pricing="whistling").contract_label
+        'whistling'
         """
-        parts = [p for p in (self.clearing, self.contracts) if p not in ("paper", "single")]
+        parts = [p for p in (self.clearing, self.contracts, self.pricing) if p not in ("paper", "single", "insertion")]
         return "+".join(parts) or "paper"
 
     def differs_in(self, mode: Mode) -> bool:
-        """Whether these contracts and clearing change anything in ``mode`` from the paper's rules
-        (combinatorial clearing needs bids, bundle contracts robot auctions).
+        """Whether these contracts, clearing and pricing change anything in ``mode`` from the paper's
+        rules (combinatorial clearing needs bids, bundle contracts robot auctions, WHISTLING prices
+        either).
 
         Examples
         --------
@@ -167,7 +179,8 @@ class MarketConfig:
         """
         bids = self.clearing != "paper" and not mode.random_awards
         trades = self.contracts != "single" and mode.robots_auction
-        return bids or trades
+        priced = self.pricing != "insertion" and (mode.robots_auction or not mode.random_awards)
+        return bids or trades or priced
 
     def __post_init__(self) -> None:
         _positive("epsilon", self.epsilon, zero=True)
@@ -188,6 +201,12 @@ class MarketConfig:
             raise InputError(f"must be one of {', '.join(CLEARINGS)}, got {self.clearing!r}", field="clearing")
         if self.contracts not in CONTRACTS:
             raise InputError(f"must be one of {', '.join(CONTRACTS)}, got {self.contracts!r}", field="contracts")
+        if self.pricing not in PRICINGS:
+            raise InputError(f"must be one of {', '.join(PRICINGS)}, got {self.pricing!r}", field="pricing")
+        if self.pricing == "whistling" and self.scheduler.kind != "whistling":
+            raise InputError(
+                f"whistling pricing needs the whistling scheduler, not {self.scheduler.kind}", field="pricing"
+            )
         if self.latency * 2 >= self.auction_seconds:
             raise InputError(
                 f"must be more than twice the message latency ({2 * self.latency:g} s), got {self.auction_seconds:g}",

@@ -50,9 +50,9 @@ class MarketResult:
         Routes at quiescence.
     sync
         ``round-robin`` or ``async``.
-    clearing, contracts
-        The OpTrader's clearing and the RoboTraders' contracts
-        (:class:`~marsmarket.market.modes.MarketConfig`).
+    clearing, contracts, pricing
+        The OpTrader's clearing, the RoboTraders' contracts and how the
+        schedulers price (:class:`~marsmarket.market.modes.MarketConfig`).
     auctions
         Auctions held (turns of a trader that had something to sell).
     awards
@@ -102,6 +102,7 @@ class MarketResult:
     faults: Mapping[str, Any] = field(default_factory=dict)
     clearing: str = "paper"
     contracts: str = "single"
+    pricing: str = "insertion"
 
     @property
     def costs(self) -> PlanCost:
@@ -125,6 +126,7 @@ class MarketResult:
                 if (self.clearing, self.contracts) == ("paper", "single")
                 else f", clearing {self.clearing}, contracts {self.contracts}"
             )
+            + ("" if self.pricing == "insertion" else f", pricing {self.pricing}")
             + ")",
             f"  {'quiescent' if self.quiescent else 'NOT quiescent'} after {self.auctions} auctions "
             f"({self.op_awards} OpTrader awards, {self.trades} trades), auction time {self.auction_time:.1f} s",
@@ -159,6 +161,7 @@ class MarketResult:
             "sync": self.sync,
             "clearing": self.clearing,
             "contracts": self.contracts,
+            "pricing": self.pricing,
             "total_cost": c.total,
             "travel_cost": c.travel,
             "makespan": c.makespan,

@@ -153,7 +153,7 @@ class RoboTrader(MarketTrader):
         idx = self._indices(call.tasks)
         if not len(idx):
             return (), ()
-        price = self.scheduler.add_costs(idx) + self.epsilon
+        price = self.scheduler.add_costs(idx, call.best) + self.epsilon
         keep = np.flatnonzero(price < np.inf)
         order = keep[np.lexsort((idx[keep], price[keep]))]  # cheapest first, ties by task order
         if 0 < call.best < len(keep):  # only the lowest can win (ties by task order, as the clearing sorts)

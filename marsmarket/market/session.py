@@ -205,7 +205,7 @@ class MarketSession:
                 self.team,
                 self.mode,
                 problem,
-                make_scheduler(cfg.scheduler, geo, k, np.random.default_rng(streams[1 + k])),
+                make_scheduler(cfg.scheduler, geo, k, np.random.default_rng(streams[1 + k]), cfg.pricing),
                 np.random.default_rng(waits[k]),
             )
             for k, name in enumerate(names)
@@ -370,6 +370,7 @@ class MarketSession:
             sync=self.sync.value,
             clearing=self.config.clearing,
             contracts=self.config.contracts,
+            pricing=self.config.pricing,
             auctions=self.auctions,
             awards=awards,
             op_awards=op_awards,

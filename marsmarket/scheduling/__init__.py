@@ -1,16 +1,13 @@
 """Per-rover scheduling: route cost, insertion and removal, WHISTLING."""
 
+from marsmarket.scheduling.pricing import PRICINGS
 from marsmarket.scheduling.routes import Geometry, local_search, path_length
-from marsmarket.scheduling.scheduler import (
-    InsertionScheduler,
-    Scheduler,
-    SchedulerSpec,
-    WhistlingScheduler,
-    make_scheduler,
-)
+from marsmarket.scheduling.scheduler import InsertionScheduler, Scheduler, SchedulerSpec, make_scheduler
 from marsmarket.scheduling.whistling import WhistlingParams, dominance_tournament, whistling
+from marsmarket.scheduling.whistling_scheduler import WhistlingScheduler
 
 __all__ = [
+    "PRICINGS",
     "Geometry",
     "InsertionScheduler",
     "Scheduler",

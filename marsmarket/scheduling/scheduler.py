@@ -9,13 +9,16 @@ a task is its cheapest insertion into the current schedule, the saving of
 removing one is splicing it out.  After every change the schedule is
 re-optimised starting from exactly that route, so the real cost is never
 above the estimate; this is what makes every accepted trade lower the true
-total cost.
+total cost.  (With ``pricing="whistling"`` the WHISTLING scheduler finds
+both by its search and keeps the routes it priced, with the same guarantee:
+:mod:`marsmarket.scheduling.pricing`.)
 
 Two schedulers share this interface:
 
-* :class:`WhistlingScheduler` re-optimises with WHISTLING (VBSS) after each
-  change (the paper's scheduler); the schedule was a local optimum before
-  the change, so its local search examines only the edges the change made;
+* :class:`~marsmarket.scheduling.whistling_scheduler.WhistlingScheduler`
+  re-optimises with WHISTLING (VBSS) after each change (the paper's
+  scheduler); the schedule was a local optimum before the change, so its
+  local search examines only the edges the change made;
 * :class:`InsertionScheduler` only inserts and splices (deterministic
   cheapest insertion, a fast baseline).
 """
@@ -31,21 +34,24 @@ import numpy as np
 from marsmarket.errors import InputError
 from marsmarket.insertion import insertion_costs
 from marsmarket.scheduling.bundles import best_bundle_insertion, bundle_insertion_costs, bundle_removal_saving
+from marsmarket.scheduling.pricing import PRICINGS
 from marsmarket.scheduling.routes import Geometry, removal_delta
-from marsmarket.scheduling.whistling import WhistlingParams, whistling
+from marsmarket.scheduling.whistling import WhistlingParams
 
-__all__ = ["InsertionScheduler", "Scheduler", "SchedulerSpec", "WhistlingScheduler", "make_scheduler"]
+__all__ = ["InsertionScheduler", "Scheduler", "SchedulerSpec", "make_scheduler"]
 
 
 class Scheduler(Protocol):
     """What a RoboTrader asks of its rover's scheduler (task indices, seconds).
 
     ``version`` counts the changes of the schedule or of the rover's
-    position: prices asked twice at one version are the same.
+    position: prices asked twice at one version are the same.  ``pricing``
+    says how prices are found (:data:`~marsmarket.scheduling.pricing.PRICINGS`).
     """
 
     rover: int
     version: int
+    pricing: str
 
     @property
     def route(self) -> tuple[int, ...]:
@@ -60,8 +66,12 @@ class Scheduler(Protocol):
         """Cost (s) of the current schedule."""
         ...
 
-    def add_costs(self, tasks: np.ndarray) -> np.ndarray:
-        """Marginal cost (s) of adding each task; ``inf`` where infeasible or held."""
+    def add_costs(self, tasks: np.ndarray, best: int = 0) -> np.ndarray:
+        """Marginal cost (s) of adding each task; ``inf`` where infeasible or held.
+
+        ``best > 0``: only the ``best`` lowest prices will be used (a search may spend its
+        budget on the cheapest candidates; every price returned is one the rover can meet).
+        """
         ...
 
     def removal_saving(self, task: int) -> float:
@@ -104,6 +114,8 @@ class Scheduler(Protocol):
 class _RouteScheduler:
     """Shared state and pricing; subclasses decide how to re-optimise."""
 
+    pricing = "insertion"
+
     def __init__(self, geo: Geometry, rover: int) -> None:
         problem = geo.problem
         if not 0 <= rover < problem.n_rovers:
@@ -138,7 +150,7 @@ class _RouteScheduler:
         length = float(self.geo.start_dist[self.rover, r[0]] + self.geo.dist[r[:-1], r[1:]].sum())
         return length / self._speed + float(self._durations[r].sum())
 
-    def add_costs(self, tasks: np.ndarray) -> np.ndarray:
+    def add_costs(self, tasks: np.ndarray, best: int = 0) -> np.ndarray:
         tasks = np.asarray(tasks, dtype=np.intp)
         cached = self._prices[tasks]
         todo = np.isnan(cached)
@@ -261,44 +273,6 @@ class InsertionScheduler(_RouteScheduler):
         return None
 
 
-class WhistlingScheduler(_RouteScheduler):
-    """Re-optimises the schedule with WHISTLING after every change.
-
-    Examples
-    --------
-    >>> from marsmarket.problem import Problem, Rover, Task
-    >>> p = Problem((Rover("r", 0, 0),), tuple(Task(str(i), float(i), 0.0) for i in (3, 1, 2)))
-    >>> s = WhistlingScheduler(Geometry(p), 0, WhistlingParams(iterations=4), np.random.default_rng(0))
-    >>> for t in range(3): s.add(t)
-    >>> s.route
-    (1, 2, 0)
-    """
-
-    def __init__(self, geo: Geometry, rover: int, params: WhistlingParams, rng: np.random.Generator) -> None:
-        super().__init__(geo, rover)
-        self.params = params
-        self.rng = rng
-
-    def _reoptimise(self, changed: list[int]) -> None:
-        if len(self._route) <= 2:
-            if len(self._route) == 2:
-                # two tasks: the better of the two orders, exactly
-                a, b = self._route
-                start = self.geo.start_dist[self.rover]
-                if start[b] < start[a]:
-                    self._route.reverse()
-            return
-        self._route = whistling(
-            self.geo.start_dist[self.rover],
-            self.geo.dist,
-            self._route,
-            self.params,
-            self.rng,
-            incumbent=self._route,
-            changed=changed,
-        )
-
-
 @dataclass(frozen=True)
 class SchedulerSpec:
     """Which scheduler every rover runs, and its parameters.
@@ -317,8 +291,10 @@ class SchedulerSpec:
             raise InputError(f"must be 'whistling' or 'insertion', got {self.kind!r}", field="scheduler")
 
 
-def make_scheduler(spec: SchedulerSpec, geo: Geometry, rover: int, rng: np.random.Generator) -> Scheduler:
-    """Build the scheduler ``spec`` names for one rover.
+def make_scheduler(
+    spec: SchedulerSpec, geo: Geometry, rover: int, rng: np.random.Generator, pricing: str = "insertion"
+) -> Scheduler:
+    """Build the scheduler ``spec`` names for one rover, pricing as ``pricing`` says.
 
     Examples
     --------
@@ -326,7 +302,17 @@ def make_scheduler(spec: SchedulerSpec, geo: Geometry, rover: int, rng: np.rando
     >>> s = make_scheduler(SchedulerSpec(), Geometry(Problem((Rover("r", 0, 0),), ())), 0, np.random.default_rng(0))
     >>> type(s).__name__
     'WhistlingScheduler'
+    >>> make_scheduler(SchedulerSpec("insertion"), s.geo, 0, s.rng, "whistling")
+    Traceback (most recent call last):
+        ...
+    marsmarket.errors.InputError: pricing: whistling pricing needs the whistling scheduler, not insertion
     """
+    if pricing not in PRICINGS:
+        raise InputError(f"must be one of {', '.join(PRICINGS)}, got {pricing!r}", field="pricing")
     if spec.kind == "insertion":
+        if pricing != "insertion":
+            raise InputError(f"{pricing} pricing needs the whistling scheduler, not insertion", field="pricing")
         return InsertionScheduler(geo, rover)
-    return WhistlingScheduler(geo, rover, spec.whistling, rng)
+    from marsmarket.scheduling.whistling_scheduler import WhistlingScheduler  # it builds on this module
+
+    return WhistlingScheduler(geo, rover, spec.whistling, rng, pricing)

@@ -246,6 +246,7 @@ def whistling(
     incumbent: Sequence[int] | None = None,
     *,
     changed: Collection[int] | None = None,
+    lazy: bool = False,
 ) -> list[int]:
     """Best open path through ``tasks`` found by WHISTLING.
 
@@ -267,6 +268,10 @@ def whistling(
     changed
         When the incumbent is a local optimum except next to these tasks
         (e.g. the one just inserted), polishing it examines only their edges.
+    lazy
+        Polish the best construction only when it beats the incumbent as it
+        is, whatever the route's length (the long-route rule; pricing uses
+        it, :mod:`marsmarket.scheduling.pricing`).
 
     Examples
     --------
@@ -289,7 +294,7 @@ def whistling(
         candidates.append((inc, None if changed is None else [local[t] for t in changed]))
         inc_len = float(m[k, inc[0]] + m[inc[:-1], inc[1:]].sum())
         # a long route: only a construction that beats the incumbent as it is gets polished
-        if np.array_equal(inc, sampled) or (k > params.scale_length and lengths.min() >= inc_len):
+        if np.array_equal(inc, sampled) or ((lazy or k > params.scale_length) and lengths.min() >= inc_len):
             sampled = None
     if sampled is not None:
         candidates.append((sampled, None))

@@ -10,8 +10,9 @@ from hypothesis import strategies as st
 from marsmarket.problem import Problem, Rover, Task
 from marsmarket.scenarios import mars
 from marsmarket.scheduling.routes import Geometry
-from marsmarket.scheduling.scheduler import InsertionScheduler, SchedulerSpec, WhistlingScheduler, make_scheduler
+from marsmarket.scheduling.scheduler import InsertionScheduler, SchedulerSpec, make_scheduler
 from marsmarket.scheduling.whistling import WhistlingParams
+from marsmarket.scheduling.whistling_scheduler import WhistlingScheduler
 
 
 @given(st.integers(0, 1000), st.sampled_from(["whistling", "insertion"]))

@@ -1,0 +1,235 @@
+"""The rover scheduler that re-optimises with WHISTLING, and prices with it on request.
+
+The paper's scheduler (Goldberg et al. 2003, Sec. 4): after each change the
+schedule is re-optimised with WHISTLING (VBSS); the schedule was a local
+optimum before the change, so its local search examines only the edges the
+change made.  Its prices are those of :class:`~marsmarket.scheduling.scheduler.Scheduler`
+(cheapest insertion, splice removal) unless ``pricing="whistling"``: then
+WHISTLING finds them and the scheduler keeps the routes it priced
+(:mod:`marsmarket.scheduling.pricing`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection, Sequence
+
+import numpy as np
+
+from marsmarket.errors import InputError
+from marsmarket.insertion import insertion_costs
+from marsmarket.scheduling.pricing import FULL_SEARCHES, POOL_EXTRA, POOL_PER_WINNER, PRICINGS, polish_around, search
+from marsmarket.scheduling.routes import Geometry, descend
+from marsmarket.scheduling.scheduler import _RouteScheduler
+from marsmarket.scheduling.whistling import WhistlingParams, whistling
+
+__all__ = ["WhistlingScheduler"]
+
+
+class WhistlingScheduler(_RouteScheduler):
+    """Re-optimises the schedule with WHISTLING after every change.
+
+    Examples
+    --------
+    >>> from marsmarket.problem import Problem, Rover, Task
+    >>> p = Problem((Rover("r", 0, 0),), tuple(Task(str(i), float(i), 0.0) for i in (3, 1, 2)))
+    >>> s = WhistlingScheduler(Geometry(p), 0, WhistlingParams(iterations=4), np.random.default_rng(0))
+    >>> for t in range(3): s.add(t)
+    >>> s.route
+    (1, 2, 0)
+    """
+
+    def __init__(
+        self, geo: Geometry, rover: int, params: WhistlingParams, rng: np.random.Generator, pricing: str = "insertion"
+    ) -> None:
+        super().__init__(geo, rover)
+        self.params = params
+        self.rng = rng
+        if pricing not in PRICINGS:
+            raise InputError(f"must be one of {', '.join(PRICINGS)}, got {pricing!r}", field="pricing")
+        self.pricing = pricing
+        self._whistling = pricing == "whistling"
+        # WHISTLING pricing: its own seed (drawn once, so insertion pricing keeps its stream), and
+        # the route each price was found on: key ("add" | "rm", tasks) -> route (current version)
+        self._price_seed = int(rng.integers(2**63)) if self._whistling else 0
+        self._priced: dict[tuple[str, tuple[int, ...]], list[int]] = {}
+        self._searched: set[int] = set()  # priced by the whole search
+        self._polished: set[int] = set()  # priced by its local search around the insertion
+        self._at: dict[int, int] = {}  # where the cheapest insertion puts each priced task
+        self._slot_matrix: np.ndarray | None = None
+        self._bundle_polished: dict[tuple[int, ...], float] = {}
+
+    def _reoptimise(self, changed: list[int]) -> None:
+        if len(self._route) <= 2:
+            if len(self._route) == 2:
+                # two tasks: the better of the two orders, exactly
+                a, b = self._route
+                start = self.geo.start_dist[self.rover]
+                if start[b] < start[a]:
+                    self._route.reverse()
+            return
+        self._route = whistling(
+            self.geo.start_dist[self.rover],
+            self.geo.dist,
+            self._route,
+            self.params,
+            self.rng,
+            incumbent=self._route,
+            changed=changed,
+        )
+
+    # ------------------------------------------------------------ WHISTLING pricing (pricing.py)
+    def _length(self, route: Sequence[int]) -> float:
+        if not route:
+            return 0.0
+        r = np.asarray(route, dtype=np.intp)
+        return float(self.geo.start_dist[self.rover, r[0]] + self.geo.dist[r[:-1], r[1:]].sum())
+
+    def _keep(self, key: tuple[str, tuple[int, ...]], route: list[int], cost: float, fallback: float) -> float:
+        """Remember the route a price was found on; the price is the better of it and ``fallback``."""
+        self._priced[key] = route
+        return min(cost, fallback)
+
+    def _changed(self) -> None:
+        super()._changed()
+        self._priced.clear()
+        self._searched.clear()
+        self._polished.clear()
+        self._at.clear()
+        self._slot_matrix = None
+        self._bundle_polished.clear()
+
+    def _polish_insertion(self, t: int, at: int) -> list[int]:
+        """The route with ``t`` inserted before position ``at``, after WHISTLING's local search around it.
+
+        The search matrix of the route is built once per version, with a spare row for the candidate.
+        """
+        route, k = self._route, len(self._route)
+        if k < 2:
+            return [*route[:at], t, *route[at:]]
+        m = self._slot_matrix
+        if m is None:
+            m = self._slot_matrix = np.zeros((k + 3, k + 3))
+            r = np.asarray(route, dtype=np.intp)
+            m[:k, :k] = self.geo.dist[np.ix_(r, r)]
+            m[k + 1, :k] = self.geo.start_dist[self.rover, r]
+        r = np.asarray(route, dtype=np.intp)
+        m[k, :k] = m[:k, k] = self.geo.dist[t, r]
+        m[k + 1, k] = self.geo.start_dist[self.rover, t]
+        q = np.concatenate(([k + 1], np.arange(at), [k], np.arange(at, k), [k + 2]))
+        q = descend(m, q, [(int(q[at]), k), (k, int(q[at + 2]))])
+        return [t if i == k else route[i] for i in q[1:-1].tolist()]
+
+    def add_costs(self, tasks: np.ndarray, best: int = 0) -> np.ndarray:
+        if not self._whistling:
+            return super().add_costs(tasks, best)
+        tasks = np.asarray(tasks, dtype=np.intp)
+        start = self.geo.start_dist[self.rover]
+        base = self._length(self._route)
+        fresh = np.array(list(dict.fromkeys(tasks[np.isnan(self._prices[tasks])].tolist())), dtype=np.intp)
+        if fresh.size:  # insertion prices first (conservative, and where the searches start)
+            ins, pos = insertion_costs(self.geo.problem, self.rover, self._route, fresh, start)
+            ins[self._blocked[fresh]] = np.inf
+            self._prices[fresh] = ins
+            self._at.update(zip(fresh.tolist(), pos.tolist(), strict=True))
+        price = self._prices[tasks]
+        order = np.lexsort((tasks, price)).tolist()
+        for i in order[: POOL_PER_WINNER * best + POOL_EXTRA if best > 0 else len(order)]:
+            t = int(tasks[i])
+            if price[i] == np.inf:
+                break
+            if t not in self._polished:  # WHISTLING's local search around the insertion
+                self._polished.add(t)
+                new = self._polish_insertion(t, self._at[t])
+                cost = (self._length(new) - base) / self._speed + self._durations[t]
+                self._prices[t] = self._keep(("add", (t,)), new, cost, self._prices[t])
+        price = self._prices[tasks]
+        for i in np.lexsort((tasks, price))[: min(best or FULL_SEARCHES, FULL_SEARCHES)].tolist():
+            t = int(tasks[i])  # the cheapest: the constructions too
+            if price[i] == np.inf or t in self._searched:
+                continue
+            self._searched.add(t)
+            old = self._priced[("add", (t,))]
+            new = search(start, self.geo.dist, old, self.params, (self._price_seed, self.version, 0, t))
+            if new != old:
+                cost = (self._length(new) - base) / self._speed + self._durations[t]
+                self._prices[t] = self._keep(("add", (t,)), new, cost, self._prices[t])
+        return self._prices[tasks]
+
+    def _spliced(self, gone: Collection[int]) -> tuple[list[int], list[int]]:
+        """The route without ``gone`` and the tasks the splices joined."""
+        r = self._route
+        rest = [t for t in r if t not in gone]
+        joined = {r[i + 1] for i in range(len(r) - 1) if r[i] in gone and r[i + 1] not in gone}
+        joined |= {r[i - 1] for i in range(1, len(r)) if r[i] in gone and r[i - 1] not in gone}
+        return rest, [t for t in rest if t in joined]
+
+    def _whistling_saving(self, tasks: tuple[int, ...], splice: float) -> float:
+        key = ("rm", tasks)
+        new = self._priced.get(key)
+        if new is None:  # WHISTLING's local search around the splice
+            rest, joined = self._spliced(set(tasks))
+            new = self._priced[key] = polish_around(self.geo.start_dist[self.rover], self.geo.dist, rest, joined)
+        saving = (self._length(self._route) - self._length(new)) / self._speed + float(
+            self._durations[list(tasks)].sum()
+        )
+        return max(saving, splice)
+
+    def removal_saving(self, task: int) -> float:
+        splice = super().removal_saving(task)
+        return self._whistling_saving((task,), splice) if self._whistling else splice
+
+    def bundle_costs(self, bundles: Sequence[tuple[int, ...]]) -> np.ndarray:
+        out = super().bundle_costs(bundles)
+        if not self._whistling:
+            return out
+        start, dist = self.geo.start_dist[self.rover], self.geo.dist
+        base = self._length(self._route)
+        for i in np.flatnonzero(out < np.inf).tolist():
+            b = tuple(bundles[i])
+            known = self._bundle_polished.get(b)
+            if known is None:
+                new = polish_around(start, dist, self._bundle_insertion(b)[1], b)
+                cost = (self._length(new) - base) / self._speed + float(self._durations[list(b)].sum())
+                known = self._bundle_polished[b] = self._keep(("add", b), new, cost, float(out[i]))
+            out[i] = known
+        return out
+
+    def bundle_saving(self, tasks: Sequence[int]) -> float:
+        splice = super().bundle_saving(tasks)
+        return self._whistling_saving(tuple(tasks), splice) if self._whistling else splice
+
+    def _adopt(self, key: tuple[str, tuple[int, ...]]) -> bool:
+        """Take the route a price was found on as the schedule (WHISTLING pricing); False if none (a
+        task priced by insertion only is inserted there and re-optimised, as with insertion pricing)."""
+        new = self._priced.get(key) if self._whistling else None
+        if new is None:
+            return False
+        searched = key[0] == "add" and len(key[1]) == 1 and key[1][0] in self._searched
+        self._route = list(new)
+        tasks = list(key[1])
+        if key[0] == "add":
+            self._held.update(tasks)
+            self._blocked[tasks] = True
+        else:
+            self._held.difference_update(tasks)
+            self._blocked[tasks] = False
+        if not searched:  # only the local search ran: the constructions too, as after any change
+            self._reoptimise([])
+        self._changed()
+        return True
+
+    def add(self, task: int) -> None:
+        if not self._adopt(("add", (task,))):
+            super().add(task)
+
+    def remove(self, task: int) -> None:
+        if not self._adopt(("rm", (task,))):
+            super().remove(task)
+
+    def add_bundle(self, tasks: Sequence[int]) -> None:
+        if not self._adopt(("add", tuple(tasks))):
+            super().add_bundle(tasks)
+
+    def remove_bundle(self, tasks: Sequence[int]) -> None:
+        if not self._adopt(("rm", tuple(tasks))):
+            super().remove_bundle(tasks)
