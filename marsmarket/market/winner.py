@@ -21,14 +21,23 @@ total is what the market pays for them: the sum of the winners' marginal
 costs, each on its own route.  At MAPA 1 this is the paper's rule exactly.
 
 Candidates no optimum needs are dropped first (:func:`prune`, exact); the
-rest is tiny (a few bidders, a few bids each) and solved
-exactly with OR-Tools CP-SAT on one worker with a fixed seed (deterministic);
-prices enter it in micro-seconds (integers), so bids closer than that tie.
+rest is tiny (a bid per rover, at most MAPA + 19 prices in each) and solved
+exactly by a depth-first branch and bound over the bidders: each bidder's
+bids largest first, then cheapest; a branch is cut when no completion can
+award more tasks, nor as many for less, by a bound that takes, for every
+later bidder, its cheapest bid of each size disjoint from the tasks already
+awarded (not checked against each other).  Prices enter it in micro-seconds
+(integers), so bids closer than that tie; among equally good choices the
+first found wins (deterministic).  It replaced OR-Tools CP-SAT, whose fixed
+cost per solve (about 9 ms) made this clearing 4-5 x slower than the
+paper's; on 2,340 auctions recorded from 50 x 6 markets both chose the same
+winners, and all 180 plans came out the same (``CHANGELOG.md``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -78,6 +87,9 @@ def prune(candidates: Sequence[BundleChoice], mapa: int) -> list[BundleChoice]:
 def winner_determination(candidates: Sequence[BundleChoice], mapa: int) -> list[BundleChoice]:
     """At most one candidate per bidder, disjoint tasks, at most ``mapa`` tasks; most tasks, then cheapest.
 
+    Exact, by depth-first branch and bound over the bidders (see the module notes); among
+    equally good choices the first in search order wins (deterministic).
+
     Examples
     --------
     >>> c = [("r1", ("a",), 2.0), ("r1", ("a", "b"), 3.5), ("r2", ("b",), 2.0), ("r2", ("c",), 1.0)]
@@ -89,32 +101,78 @@ def winner_determination(candidates: Sequence[BundleChoice], mapa: int) -> list[
     cands = prune([c for c in candidates if np.isfinite(c[2]) and 0 < len(c[1]) <= mapa], mapa)
     if not cands or mapa <= 0:
         return []
-    from ortools.sat.python import cp_model  # only when bundles compete: the paper's markets never load it
-
-    model = cp_model.CpModel()
-    x = [model.new_bool_var(f"x{i}") for i in range(len(cands))]
     by_bidder: dict[str, list[int]] = {}
-    by_task: dict[str, list[int]] = {}
-    for i, (bidder, tasks, _) in enumerate(cands):
+    for i, (bidder, _, _) in enumerate(cands):
         by_bidder.setdefault(bidder, []).append(i)
-        for t in tasks:
-            by_task.setdefault(t, []).append(i)
-    for group in (*by_bidder.values(), *by_task.values()):
-        if len(group) > 1:
-            model.add_at_most_one(x[i] for i in group)
     sizes = [len(c[1]) for c in cands]
-    model.add(sum(s * v for s, v in zip(sizes, x, strict=True)) <= mapa)
-    prices = [round(c[2] * SCALE) for c in cands]
-    big = sum(abs(p) for p in prices) + 1  # one more task always outweighs any price difference
-    model.minimize(sum((p - big * s) * v for p, s, v in zip(prices, sizes, x, strict=True)))
-    solver = cp_model.CpSolver()
-    solver.parameters.num_workers = 1
-    solver.parameters.random_seed = 0
-    solver.parameters.cp_model_presolve = False  # a program this small solves faster without (17 vs 54 ms)
-    status = solver.solve(model)
-    if status != cp_model.OPTIMAL:  # pragma: no cover - a program this small is always solved
-        raise RuntimeError(f"winner determination not solved (status {solver.status_name(status)})")
-    return [c for c, v in zip(cands, x, strict=True) if solver.boolean_value(v)]
+    prices = [round(c[2] * SCALE) for c in cands]  # integers, as before: bids closer than 1 us tie
+    tasks = [frozenset(c[1]) for c in cands]
+    # each bidder's options, largest bundles first, then cheapest (good solutions early)
+    levels = [sorted(g, key=lambda i: (-sizes[i], prices[i], i)) for g in by_bidder.values()]
+    n = len(levels)
+    inf = float("inf")
+    # each bidder's options of each size, cheapest first (for the bounds)
+    by_size = [
+        [sorted((i for i in g if sizes[i] == z), key=lambda i: (prices[i], i)) for z in range(1, 4)] for g in levels
+    ]
+    static = _least(by_size, mapa, lambda i: True, prices, 0, n)
+    best: list[tuple[int, ...]] = [()]
+    best_key = [(0, 0)]  # (tasks awarded, -price): larger is better
+
+    def hopeless(least: list[float], count: int, price: int) -> bool:
+        """No completion beats the best: none has more tasks, and as many cost at least as much."""
+        top_count, top_neg = best_key[0]
+        if any(x < inf for x in least[top_count - count + 1 :]):
+            return False
+        need = top_count - count
+        return need < 0 or least[need] == inf or price + least[need] >= -top_neg
+
+    def visit(lv: int, used: frozenset[str], price: int, chosen: tuple[int, ...]) -> None:
+        count = len(used)
+        if (count, -price) > best_key[0]:
+            best_key[0], best[0] = (count, -price), chosen
+        if lv == n or count == mapa:
+            return
+        room = mapa - count
+        if hopeless(static[lv][: room + 1], count, price):
+            return
+        if used and hopeless(_least(by_size, room, used.isdisjoint, prices, lv, n, tasks)[0], count, price):
+            return
+        for i in levels[lv]:
+            if sizes[i] <= room and used.isdisjoint(tasks[i]):
+                visit(lv + 1, used | tasks[i], price + prices[i], (*chosen, i))
+        visit(lv + 1, used, price, chosen)
+
+    visit(0, frozenset(), 0, ())
+    return [cands[i] for i in sorted(best[0])]
+
+
+def _least(
+    by_size: list[list[list[int]]],
+    room: int,
+    fits: Callable[[Any], bool],
+    prices: list[int],
+    start: int,
+    stop: int,
+    tasks: list[frozenset[str]] | None = None,
+) -> list[list[float]]:
+    """``out[l - start][j]``: the least price of exactly j more tasks (j <= room) from bidders l..stop-1,
+    each bid passing ``fits`` (disjoint from the tasks taken) but not checked against each other."""
+    inf = float("inf")
+    row = [0.0] + [inf] * room
+    out = [row]
+    for lv in range(stop - 1, start - 1, -1):
+        cheapest = []
+        for z, group in enumerate(by_size[lv], start=1):
+            if z <= room:
+                first = next((i for i in group if fits(tasks[i] if tasks is not None else i)), None)
+                if first is not None:
+                    cheapest.append((z, prices[first]))
+        if cheapest:
+            row = [min([row[j], *(row[j - z] + p for z, p in cheapest if z <= j)]) for j in range(room + 1)]
+        out.append(row)
+    out.reverse()
+    return out
 
 
 def clear_combinatorial(

@@ -127,30 +127,40 @@ def bundle_insertion_costs(
     b = np.asarray(bundles, dtype=np.intp)
     m, k = b.shape
     r = np.asarray(route, dtype=np.intp)
-    # gap g: from prev[g] to next[g]; gap 0 from the rover, the last one open-ended
+    # gap g: from prev[g] to next[g]; gap 0 from the rover, the last one open-ended; only the
+    # bundles' own tasks (column x: the bundle's x-th task) are looked up
     if r.size:
-        prev = np.vstack([start[None, :], dist[r]])  # (gaps, tasks): distance from the gap's start to a task
-        nxt = np.vstack([dist[r], np.zeros((1, dist.shape[1]))])
+        prev = [np.vstack([start[b[:, x]][None, :], dist[np.ix_(r, b[:, x])]]) for x in range(k)]
+        nxt = [np.vstack([dist[np.ix_(r, b[:, x])], np.zeros((1, m))]) for x in range(k)]
         base = np.concatenate([[start[r[0]]], dist[r[:-1], r[1:]], [0.0]])
     else:
-        prev, nxt, base = start[None, :], np.zeros((1, dist.shape[1])), np.zeros(1)
-    gaps = prev.shape[0]
-    best = np.full(m, np.inf)
-    for split in chain_splits(list(range(k))):
-        n = len(split)
-        tops_v, tops_i = [], []
-        for chain in split:
-            first, last = b[:, chain[0]], b[:, chain[-1]]
+        prev, nxt, base = [start[b[:, x]][None, :] for x in range(k)], [np.zeros((1, m))] * k, np.zeros(1)
+    gaps = prev[0].shape[0]
+    costs: dict[tuple[int, ...], np.ndarray] = {}
+
+    def chain_cost(chain: tuple[int, ...]) -> np.ndarray:
+        """Extra length of the chain (bundle positions) in each gap, (gaps, m); once per chain."""
+        if chain not in costs:
             inner = sum((dist[b[:, x], b[:, y]] for x, y in pairwise(chain)), np.zeros(m))
-            cost = prev[:, first] + nxt[:, last] - base[:, None] + inner  # (gaps, m)
+            costs[chain] = prev[chain[0]] + nxt[chain[-1]] - base[:, None] + inner
+        return costs[chain]
+
+    splits = chain_splits(list(range(k)))
+    # one chain: its cheapest gap (all such splits at once)
+    best = np.stack([chain_cost(split[0]) for split in splits if len(split) == 1]).min(axis=(0, 1))
+    for n in range(2, k + 1):  # n chains in distinct gaps, every split of n chains at once
+        group = [split for split in splits if len(split) == n]
+        tops_v, tops_i = [], []
+        for c in range(n):
+            cost = np.stack([chain_cost(split[c]) for split in group])  # (splits, gaps, m)
             if gaps < n:
-                cost = np.vstack([cost, np.full((n - gaps, m), np.inf)])
-            order = np.argsort(cost, axis=0, kind="stable")[:n]
+                cost = np.concatenate([cost, np.full((len(group), n - gaps, m), np.inf)], axis=1)
+            order = np.argsort(cost, axis=1, kind="stable")[:, :n]
             tops_i.append(order)
-            tops_v.append(np.take_along_axis(cost, order, axis=0))
-        # every choice of one of its n cheapest gaps per chain at once: axis c is chain c's choice
-        shape = [(1,) * c + (n,) + (1,) * (n - 1 - c) + (m,) for c in range(n)]
-        total = sum((v.reshape(sh) for v, sh in zip(tops_v, shape, strict=True)), np.zeros((1,) * n + (m,)))
+            tops_v.append(np.take_along_axis(cost, order, axis=1))
+        # every choice of one of its n cheapest gaps per chain at once: axis 1 + c is chain c's choice
+        shape = [(len(group),) + (1,) * c + (n,) + (1,) * (n - 1 - c) + (m,) for c in range(n)]
+        total = sum((v.reshape(sh) for v, sh in zip(tops_v, shape, strict=True)), np.zeros((1,) * (n + 1) + (m,)))
         idx = [i.reshape(sh) for i, sh in zip(tops_i, shape, strict=True)]
         clash = np.zeros(total.shape, dtype=bool)
         for x in range(n):
