@@ -32,16 +32,13 @@ from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, ru
 from marsmarket.bus.sim import Envelope, Faults
 from marsmarket.market import MarketConfig, MarketSession, Mode
 from marsmarket.market.messages import Award, AwardReject
-from marsmarket.market.modes import CLEARINGS, CONTRACTS
 from marsmarket.market.protocol import AuctionRecord
 from marsmarket.problem import Problem
-from marsmarket.scheduling.scheduler import SchedulerSpec
-from marsmarket.scheduling.whistling import WhistlingParams
 from verify.brute import brute_force
 from verify.invariants import MarketInvariants
 from verify.plans import check_plan
 from verify.state import pending_awards
-from verify.strategies import faults, problems
+from verify.strategies import faults, market_configs, problems
 
 if TYPE_CHECKING:
     from marsmarket.market.session import MarketSession as _Session
@@ -127,28 +124,11 @@ class MarketMachine(RuleBasedStateMachine):
         mapa=st.integers(1, 4),
         seed=st.integers(0, 2**16),
         bus=faults(),
-        kind=st.sampled_from(["insertion", "whistling"]),
-        epsilon=st.sampled_from([0.0, 0.01, 1.0]),
-        sync=st.sampled_from(["round-robin", "async"]),
-        clearing=st.sampled_from(CLEARINGS),
-        contracts=st.sampled_from(CONTRACTS),
+        config=market_configs(),
     )
-    def start(
-        self,
-        problem: Problem,
-        mode: Mode,
-        mapa: int,
-        seed: int,
-        bus: Faults,
-        kind: str,
-        epsilon: float,
-        sync: str,
-        clearing: str,
-        contracts: str,
-    ) -> None:
-        """A fresh session on a tiny problem, in turns or with overlapping auctions, with any contracts."""
-        spec = SchedulerSpec(kind, WhistlingParams(iterations=4))  # type: ignore[arg-type]
-        config = MarketConfig(epsilon=epsilon, scheduler=spec, sync=sync, clearing=clearing, contracts=contracts)
+    def start(self, problem: Problem, mode: Mode, mapa: int, seed: int, bus: Faults, config: MarketConfig) -> None:
+        """A fresh session on a tiny problem, in turns or with overlapping auctions, with any contracts and
+        pricing."""
         self.problem = problem
         self.session = MarketSession(problem, mode, mapa, seed, config=config, faults=bus, monitor=self.model)
         self.model.start(self.session)

@@ -23,6 +23,7 @@ from typing import Any
 from hypothesis import strategies as st
 
 from marsmarket.bus.sim import Faults
+from marsmarket.market.modes import CLEARINGS, CONTRACTS, PRICINGS, MarketConfig
 from marsmarket.plan import Plan
 from marsmarket.problem import Problem, Rover, Task
 
@@ -31,6 +32,7 @@ __all__ = [
     "MUTATIONS",
     "broken_scenarios",
     "faults",
+    "market_configs",
     "plans",
     "problems",
     "scenario_dicts",
@@ -116,6 +118,25 @@ def faults(max_loss: float = 0.6) -> st.SearchStrategy[Faults]:
             reorder=st.booleans(),
             seed=st.integers(0, 2**16),
         ),
+    )
+
+
+@st.composite
+def market_configs(draw: st.DrawFn, iterations: int = 4) -> MarketConfig:
+    """A market configuration: scheduler, epsilon, synchronisation, clearing, contracts and pricing
+    (WHISTLING pricing only with the whistling scheduler, the only one that can)."""
+    kind = draw(st.sampled_from(["insertion", "whistling"]))
+    pricing = draw(st.sampled_from(PRICINGS)) if kind == "whistling" else "insertion"
+    from marsmarket.scheduling.scheduler import SchedulerSpec
+    from marsmarket.scheduling.whistling import WhistlingParams
+
+    return MarketConfig(
+        epsilon=draw(st.sampled_from([0.0, 0.01, 1.0])),
+        scheduler=SchedulerSpec(kind, WhistlingParams(iterations=iterations)),  # type: ignore[arg-type]
+        sync=draw(st.sampled_from(["round-robin", "async"])),
+        clearing=draw(st.sampled_from(CLEARINGS)),
+        contracts=draw(st.sampled_from(CONTRACTS)),
+        pricing=pricing,
     )
 
 

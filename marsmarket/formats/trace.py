@@ -11,7 +11,7 @@ The **header** (the first line) has ``schema`` (always
 ``"marsmarket-trace"``), ``version`` (this module reads 2), ``scenario``
 (the problem the market planned, as a scenario object:
 :func:`marsmarket.io.problem_to_dict`) and ``mission`` (mode, MAPA, seed,
-synchronisation, the pose rate in Hz, craters ``[x, y, radius]``, the
+synchronisation, clearing, contracts and pricing, the pose rate in Hz, craters ``[x, y, radius]``, the
 region polygon and survey waypoints when a region was asked for, the rocks a
 survey may discover, and the injected faults).
 

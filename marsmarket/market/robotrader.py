@@ -51,6 +51,8 @@ class RoboTrader(MarketTrader):
         jitter: np.random.Generator | None = None,
     ) -> None:
         super().__init__(name, clock, bus, account, config, team, mode, problem)
+        if scheduler.pricing != config.pricing:  # e.g. an agent built without passing the option on
+            raise ValueError(f"{name}: its scheduler prices by {scheduler.pricing}, the market by {config.pricing}")
         self.scheduler = scheduler
         self.epsilon = float(config.epsilon)
         self.rejected_awards: set[str] = set()

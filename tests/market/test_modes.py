@@ -27,6 +27,8 @@ from marsmarket.scheduling.scheduler import SchedulerSpec
         ({"epsilon": 1e9 + 0.5}, "epsilon"),
         ({"latency": 4.0}, "auction_seconds"),
         ({"latency": 1.0, "auction_seconds": 2.0}, "auction_seconds"),
+        ({"pricing": "optimal"}, "pricing"),
+        ({"pricing": "whistling", "scheduler": SchedulerSpec("insertion")}, "pricing"),
     ],
 )
 def test_impossible_settings_name_their_field(kw: dict[str, object], field: str) -> None:
@@ -85,3 +87,11 @@ def test_nrta_makes_no_trades_and_otrand_does() -> None:
     cfg = MarketConfig(scheduler=SchedulerSpec("insertion"))
     assert run_market(p, "nrta", 1, 0, config=cfg).trades == 0
     assert run_market(p, "otrand", 1, 0, config=cfg).trades > 0
+
+
+def test_whistling_pricing_is_an_extra_row_wherever_rovers_price() -> None:
+    """WHISTLING pricing is labelled and differs from Table 1's rules in every mode with bids or robot auctions."""
+    cfg = MarketConfig(pricing="whistling")
+    assert cfg.contract_label == "whistling" and not cfg.paper_rules
+    assert MarketConfig(clearing="combinatorial", pricing="whistling").contract_label == "combinatorial+whistling"
+    assert [m for m in Mode if not cfg.differs_in(m)] == [Mode.BASELINE]

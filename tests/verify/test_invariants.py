@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 
 import pytest
 from hypothesis import given, settings
@@ -17,6 +18,8 @@ from marsmarket.market.messages import Bid
 from marsmarket.problem import Problem
 from marsmarket.scenarios import mars
 from marsmarket.scheduling.scheduler import SchedulerSpec
+from marsmarket.scheduling.whistling import WhistlingParams
+from marsmarket.scheduling.whistling_scheduler import WhistlingScheduler
 from verify import InvariantViolation, MarketInvariants, brute_force, check_plan, quiescence_bound
 from verify.strategies import faults, problems
 
@@ -205,3 +208,35 @@ def test_a_trader_down_at_the_start_disturbs_the_run() -> None:
     s.kill("r2")
     res = s.run()
     assert mon.disturbed and mon.violations == [] and not res.quiescent
+
+
+WHISTLING = MarketConfig(pricing="whistling", scheduler=SchedulerSpec("whistling", WhistlingParams(iterations=4)))
+
+
+@pytest.mark.parametrize("mode", ["nrta", "otnorm", "otafter", "otrand"])
+@pytest.mark.parametrize("faulty", [False, True])
+@pytest.mark.parametrize("clearing", ["paper", "combinatorial"])
+def test_whistling_pricing_keeps_every_invariant(mode: str, faulty: bool, clearing: str) -> None:
+    """WHISTLING-priced markets (bundles too), with and without heavy faults, keep every invariant."""
+    cfg = replace(WHISTLING, clearing=clearing, contracts="bundle" if clearing == "combinatorial" else "single")
+    f = Faults(loss=0.3, duplicate=0.3, delay=3.0, reorder=True, seed=1) if faulty else None
+    mon, res = _run(mars(1, rocks=12, rovers=3), mode, 3, 1, faults=f, config=cfg)
+    assert mon.violations == [] and res.quiescent  # type: ignore[attr-defined]
+
+
+def test_planted_underpricing_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A WHISTLING bidder that quotes less than taking the task then costs it breaks its commitment."""
+    honest = WhistlingScheduler.add_costs
+    monkeypatch.setattr(WhistlingScheduler, "add_costs", lambda s, t, best=0: honest(s, t, best) - 5.0)
+    with pytest.raises(InvariantViolation, match="commitment"):
+        _run(mars(0, rocks=8, rovers=3), "nrta", 1, config=WHISTLING)
+
+
+def test_planted_inflated_reserve_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A WHISTLING seller whose reserve is more than the sale really saves it is caught."""
+    honest = WhistlingScheduler.removal_saving
+    monkeypatch.setattr(WhistlingScheduler, "removal_saving", lambda s, t: honest(s, t) + 50.0)
+    mon = MarketInvariants()
+    cfg = replace(WHISTLING, max_rounds=20)  # tasks sold on fake savings go round and round
+    MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1, config=cfg, monitor=mon).run()
+    assert "reserve" in {v.kind for v in mon.violations}
