@@ -315,21 +315,25 @@ def add_market_options(p: argparse.ArgumentParser, mode: bool = True) -> None:
 
 
 def market_config(args: argparse.Namespace) -> Any:
-    """The :class:`~marsmarket.market.modes.MarketConfig` of the market options."""
+    """The :class:`~marsmarket.market.modes.MarketConfig` of the market options (an impossible
+    combination is an :class:`InputError` naming the option)."""
     from marsmarket.market.modes import MarketConfig
     from marsmarket.scheduling.scheduler import SchedulerSpec
     from marsmarket.scheduling.whistling import WhistlingParams
 
-    spec = SchedulerSpec(args.scheduler, WhistlingParams(iterations=args.iterations))
-    return MarketConfig(
-        epsilon=args.epsilon,
-        auction_seconds=args.auction_seconds,
-        scheduler=spec,
-        sync=args.sync,
-        clearing=args.clearing,
-        contracts=args.contracts,
-        pricing=args.pricing,
-    )
+    try:
+        spec = SchedulerSpec(args.scheduler, WhistlingParams(iterations=args.iterations))
+        return MarketConfig(
+            epsilon=args.epsilon,
+            auction_seconds=args.auction_seconds,
+            scheduler=spec,
+            sync=args.sync,
+            clearing=args.clearing,
+            contracts=args.contracts,
+            pricing=args.pricing,
+        )
+    except InputError as exc:  # name the option, not the library's field
+        raise InputError(exc.problem, field=f"--{(exc.field or 'arguments').replace('_', '-')}") from None
 
 
 def wants_progress(args: argparse.Namespace) -> bool:

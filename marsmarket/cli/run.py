@@ -45,13 +45,6 @@ def register(sub: Any) -> None:
     p.set_defaults(handler=cmd_run)
 
 
-def _config(args: argparse.Namespace) -> Any:
-    try:
-        return market_config(args)
-    except InputError as exc:  # name the option, not the library's field
-        raise InputError(exc.problem, field=f"--{(exc.field or 'arguments').replace('_', '-')}") from None
-
-
 def _check_delay(args: argparse.Namespace, latency: float) -> None:
     """Bids must be able to arrive before the auction closes: a round trip under ``--auction-seconds``."""
     hops = 11 if args.reorder else 1  # reordering adds up to 10 latencies
@@ -96,7 +89,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             "run it without --execute",
             field="--verify",
         )
-    config = _config(args)
+    config = market_config(args)
     _check_delay(args, config.latency)
     problem, mission = execute.mission_setup(args, load_problem(args, "execute" if args.execute else "run"))
     if mission is not None:

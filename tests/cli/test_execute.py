@@ -120,3 +120,13 @@ def test_survey_point_cap(capsys: pytest.CaptureFixture[str], tmp_path: Path) ->
     assert main(["run", "--rocks", "3", "--execute", "--region", str(f)]) == 2
     err = capsys.readouterr().err
     assert f"{f}: sensor_range:" in err and f"limit of {MAX_SURVEY_POINTS}" in err and err.count("\n") == 1
+
+
+def test_execute_passes_clearing_contracts_and_pricing_to_the_rovers(capsys: pytest.CaptureFixture[str]) -> None:
+    """`run --execute` with the new options plans and executes with them: every rock done once."""
+    argv = ["run", "--rocks", "12", "--rovers", "3", "--mapa", "3", "--execute", "--json"]
+    code, d = _run(capsys, *argv, "--clearing", "combinatorial", "--contracts", "bundle", "--pricing", "whistling")
+    e = d["executed"]
+    done = sorted(t for v in e["completed"].values() for t in v)
+    assert code == 0 and (d["clearing"], d["contracts"], d["pricing"]) == ("combinatorial", "bundle", "whistling")
+    assert done == sorted(f"rock-{i:02d}" for i in range(1, 13)) and e["lost_tasks"] == [] and e["success"]

@@ -26,3 +26,15 @@ def test_compare_adds_rows_for_new_contracts() -> None:
     c = compare(mars(0, rocks=6, rovers=2), routing_seconds=0.2, config=MarketConfig(contracts="bundle"))
     names = [r.method for r in c.rows]
     assert "market-otnorm" in names and "market-otnorm+bundle" in names and "market-nrta+bundle" not in names
+
+
+def test_compare_adds_rows_for_whistling_pricing() -> None:
+    """A config with WHISTLING pricing adds market-<mode>+whistling rows, the paper's rows priced by insertion."""
+    from marsmarket.market import run_market
+    from marsmarket.market.modes import MarketConfig
+
+    p = mars(0, rocks=6, rovers=2)
+    c = compare(p, routing_seconds=0.2, config=MarketConfig(pricing="whistling"))
+    rows = {r.method: r for r in c.rows}
+    assert "market-otnorm+whistling" in rows and "market-nrta+whistling" in rows
+    assert rows["market-otnorm"].cost == run_market(p, "otnorm", 1).cost()

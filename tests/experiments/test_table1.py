@@ -72,3 +72,13 @@ def test_new_contracts_get_extra_rows_and_the_paper_rows_keep_the_paper_rules() 
     extra = both[len(plain) :]
     assert [(r.variant, r.mode) for r in extra] == [("combinatorial", "otnorm")]  # otrand awards without bids
     assert extra[0].paper is None and "otnorm+C" in format_table1(both)
+
+
+def test_whistling_pricing_gets_extra_rows_wherever_rovers_price() -> None:
+    """With --pricing whistling the paper's rows keep insertion prices; extra rows come where rovers price."""
+    cells = [("nrta", 3), ("otrand", 3), ("nrta-otrand", 3)]
+    plain = run_table1(trials=1, rocks=8, rovers=3, cells=cells)
+    both = run_table1(trials=1, rocks=8, rovers=3, cells=cells, config=MarketConfig(pricing="whistling"))
+    assert [r.to_json() for r in both[: len(plain)]] == [r.to_json() for r in plain]
+    assert [(r.variant, r.mode) for r in both[len(plain) :]] == [("whistling", "nrta"), ("whistling", "otrand")]
+    assert "nrta+W" in format_table1(both)

@@ -151,3 +151,19 @@ def test_fault_flag_parsers_reject_bad_input() -> None:
         assert err.value.field == field
     with pytest.raises(InputError, match="unknown rover"):
         plan_and_execute(mars(0, rocks=2, rovers=2), options=MissionOptions(kill=(("r9", 1.0),)))
+
+
+@pytest.mark.parametrize("kill", [(), (("r1", 60.0),)])
+def test_missions_trade_with_the_new_contracts_clearing_and_pricing(kill: tuple[tuple[str, float], ...]) -> None:
+    """Combinatorial clearing, bundle contracts and WHISTLING pricing reach the rovers' traders; every rock
+    is done exactly once, with a rover killed too, and the trace says how the market ran."""
+    from marsmarket.market import MarketConfig
+
+    p = mars(1, rocks=20, rovers=4)
+    cfg = MarketConfig(clearing="combinatorial", contracts="bundle", pricing="whistling")
+    res, rep = plan_and_execute(p, "otnorm", 3, 1, cfg, MissionOptions(kill=kill))
+    assert (res.clearing, res.contracts, res.pricing) == ("combinatorial", "bundle", "whistling")
+    assert sorted(_done(rep)) == sorted(t.id for t in p.tasks) and rep.lost_tasks == [] and rep.all_done()
+    assert bool(rep.reauctioned) == bool(kill)  # the dead rover's unfinished rocks were sold again
+    header = rep.trace.header["mission"]
+    assert (header["clearing"], header["contracts"], header["pricing"]) == ("combinatorial", "bundle", "whistling")
