@@ -8,10 +8,15 @@ A script that measures and prints (never a test).  Usage::
 
 Variants: ``paper`` (the paper's clearing and single-task contracts),
 ``combinatorial`` (OpTrader winner determination over bundle bids),
-``bundle`` (RoboTraders also sell adjacent pairs) and
-``combinatorial+bundle``.  Quality is the gap of OTnorm and OTafter to the
+``bundle`` (RoboTraders also sell adjacent pairs), ``combinatorial+bundle``,
+and the same with ``--pricing whistling`` (bids and reserves priced by the
+schedulers' WHISTLING search).  Quality is the gap of OTnorm and OTafter to the
 exact solver's proven optimum (``solvers.solve_exact``; a seed it does not
-prove is reported and left out).  Time is the wall time to quiescence.
+prove is reported and left out).  Time is the time to quiescence: every
+variant of a seed runs back to back, ``--repeat`` times, and the least CPU
+time of each is kept (the machine may be shared); the ratio is the median
+over seeds of variant / paper on the same seed (the median wall time is
+printed too).
 Faults: seeded runs under 30 % loss + 30 % duplication + reordering with
 the invariant monitor (every task held once, bundles all or nothing, every
 contract lowering the real cost by more than epsilon).  Tiny: the share of
@@ -38,6 +43,8 @@ VARIANTS = {
     "combinatorial": MarketConfig(clearing="combinatorial"),
     "bundle": MarketConfig(contracts="bundle"),
     "combinatorial+bundle": MarketConfig(clearing="combinatorial", contracts="bundle"),
+    "whistling": MarketConfig(pricing="whistling"),
+    "combinatorial+bundle+whistling": MarketConfig(clearing="combinatorial", contracts="bundle", pricing="whistling"),
 }
 MODES = ("otnorm", "otafter")
 
@@ -49,7 +56,9 @@ def _optimum(rocks: int, rovers: int, seed: int, limit: float) -> float | None:
     return float(res.objective) if res.status == "optimal" and res.objective is not None else None
 
 
-def _quality(rocks: int, rovers: int, seeds: int, limit: float, modes: tuple[str, ...] = MODES) -> None:
+def _quality(
+    rocks: int, rovers: int, seeds: int, limit: float, modes: tuple[str, ...] = MODES, repeat: int = 3
+) -> None:
     print(f"== Quality and time, {rocks} x {rovers}, seeds 0-{seeds - 1} (gap to the proven optimum)")
     optima = {}
     for s in range(seeds):
@@ -58,25 +67,35 @@ def _quality(rocks: int, rovers: int, seeds: int, limit: float, modes: tuple[str
         print(f"  seed {s}: optimum {opt} ({time.perf_counter() - t0:.1f} s)", flush=True)
         if opt is not None:
             optima[s] = opt
-    base_time: dict[tuple[str, int], float] = {}
     for mapa in (1, 3, 6):
-        for name, cfg in VARIANTS.items():
-            cells = []
-            for mode in modes:
-                gaps, times = [], []
-                for s, opt in optima.items():
-                    res = run_market(mars(s, rocks=rocks, rovers=rovers), mode, mapa, seed=s, config=cfg)
-                    gaps.append(relative_gap(res.cost(), opt) or 0.0)
-                    times.append(res.wall_time)
-                t = statistics.median(times)
-                if name == "paper":
-                    base_time[mode, mapa] = t
-                ratio = t / base_time[mode, mapa]
-                cells.append(
-                    f"{mode} gap {100 * statistics.fmean(gaps):5.2f}% (max {100 * max(gaps):5.2f}%) "
-                    f"time {1000 * t:6.0f} ms ({ratio:4.1f}x paper)"
+        for mode in modes:
+            gaps: dict[str, list[float]] = {name: [] for name in VARIANTS}
+            cpu: dict[str, list[float]] = {name: [] for name in VARIANTS}
+            wall: dict[str, list[float]] = {name: [] for name in VARIANTS}
+            for s, opt in optima.items():
+                p = mars(s, rocks=rocks, rovers=rovers)
+                best = {name: (math.inf, math.inf) for name in VARIANTS}
+                costs: dict[str, float] = {}
+                for _ in range(repeat):  # back to back, so a busy moment hits every variant alike
+                    for name, cfg in VARIANTS.items():
+                        c0 = time.process_time()
+                        res = run_market(p, mode, mapa, seed=s, config=cfg)
+                        best[name] = min(best[name], (time.process_time() - c0, res.wall_time))
+                        costs[name] = res.cost()  # the same in every repeat (same seed, same plan)
+                for name in VARIANTS:
+                    gaps[name].append(relative_gap(costs[name], opt) or 0.0)
+                    cpu[name].append(best[name][0])
+                    wall[name].append(best[name][1])
+            print(f"  MAPA {mapa} {mode}", flush=True)
+            for name in VARIANTS:
+                ratio = statistics.median(c / b for c, b in zip(cpu[name], cpu["paper"], strict=True))
+                print(
+                    f"    {name:<31} gap {100 * statistics.fmean(gaps[name]):5.2f}% "
+                    f"(max {100 * max(gaps[name]):5.2f}%) "
+                    f"CPU {1000 * statistics.median(cpu[name]):6.0f} ms ({ratio:4.1f}x paper), wall "
+                    f"{1000 * statistics.median(wall[name]):6.0f} ms",
+                    flush=True,
                 )
-            print(f"  MAPA {mapa} {name:<21} " + "; ".join(cells), flush=True)
 
 
 def _faults(runs: int, rocks: int, rovers: int) -> None:
@@ -150,6 +169,7 @@ def main() -> None:
     """Parse the options and run the parts."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--repeat", type=int, default=3, help="timed runs of each variant per seed (least CPU kept)")
     ap.add_argument("--exact-seconds", type=float, default=300.0)
     ap.add_argument("--fault-runs", type=int, default=100)
     ap.add_argument("--tiny-runs", type=int, default=100)
@@ -160,9 +180,9 @@ def main() -> None:
     ap.add_argument("--segments", type=int, default=0, help="also the segment-move diagnosis on this many seeds")
     a = ap.parse_args()
     if not a.skip_quality:
-        _quality(50, 6, a.seeds, a.exact_seconds)
+        _quality(50, 6, a.seeds, a.exact_seconds, repeat=a.repeat)
     if a.large:
-        _quality(200, 10, 3, a.exact_seconds, ("otnorm",))
+        _quality(200, 10, 3, a.exact_seconds, ("otnorm",), repeat=a.repeat)
     if not a.skip_faults:
         _faults(a.fault_runs, 20, 4)
     if not a.skip_tiny:

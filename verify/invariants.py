@@ -60,6 +60,7 @@ from marsmarket.market.turns import OPTRADER, Sync
 from marsmarket.problem import Problem
 from verify.bundle_checks import brute_bundle_cost, bundle_bid_violations, bundle_move_violations
 from verify.plans import check_plan
+from verify.pricing_checks import commitment_violations, reserve_violations, searched, searched_bid_violations
 from verify.quiescence import QuiescenceBound, quiescence_bound
 from verify.state import capability_violations, ledger_violations, ownership_violations, pending_awards
 from verify.violations import InvariantViolation, Violation
@@ -102,18 +103,6 @@ def insertion_costs(problem: Problem, rover: int, route: tuple[int, ...], tasks:
     out[~problem.capable[rover, tasks]] = np.inf
     out[np.isin(tasks, route)] = np.inf
     return out
-
-
-def _searched(session: MarketSession) -> bool:
-    """Whether the rovers price with WHISTLING (prices at most the insertion ones, not equal)."""
-    return session.config.pricing == "whistling"
-
-
-def _static(rover: RoboTrader) -> bool:
-    """Whether the rover prices from its start (a rover executing prices from where it is)."""
-    sched = rover.scheduler
-    geo = getattr(sched, "geo", None)
-    return geo is None or geo.start_dist is rover.problem.start_dist
 
 
 class MarketInvariants(MarketMonitor):
@@ -252,7 +241,7 @@ class MarketInvariants(MarketMonitor):
         route = self._routes.get(trader.name, tuple(trader.scheduler.route))
         costs = insertion_costs(p, p.rover_index[trader.name], route, idx)
         quote = {t: float(c) for t, c in zip(ids, costs.tolist(), strict=True) if c < math.inf}
-        if 0 < call.best < len(quote) and not _searched(session):  # only its lowest (ties by task order)
+        if 0 < call.best < len(quote) and not searched(session):  # only its lowest (ties by task order)
             eps = session.config.epsilon
             lowest = sorted(quote, key=lambda t: (quote[t] + eps, p.task_index[t]))[: call.best]
             quote = {t: quote[t] for t in lowest}
@@ -282,10 +271,11 @@ class MarketInvariants(MarketMonitor):
         if bid.bundles:
             call, routes = self._calls[(env_recipient, bid.auction, bid.bidder)]
             self.stats["bundle_bids"] += len(bid.bundles)
-            self._extend(bundle_bid_violations(p, call, bid, routes, eps, _searched(session)))
+            self._extend(bundle_bid_violations(p, call, bid, routes, eps, searched(session)))
         prices = dict(bid.prices)
-        if _searched(session):
-            self._check_searched_bid(bid, prices, quotes, eps, env_recipient)
+        if searched(session):
+            called = self._calls.get((env_recipient, bid.auction, bid.bidder))
+            self._extend(searched_bid_violations(bid, quotes, called[0].best if called else 0, eps))
             return
         if not any(
             q.keys() == prices.keys() and all(abs(prices[t] - (c + eps)) <= _tol(c) for t, c in q.items())
@@ -303,24 +293,6 @@ class MarketInvariants(MarketMonitor):
                 bid.bidder,
             )
 
-    def _check_searched_bid(
-        self, bid: Bid, prices: dict[str, float], quotes: list[dict[str, float]], eps: float, auctioneer: str
-    ) -> None:
-        """A WHISTLING-priced bid: at most ``best`` prices, each at most the cheapest insertion + epsilon."""
-        call = self._calls.get((auctioneer, bid.auction, bid.bidder))
-        best = call[0].best if call is not None else 0
-        if 0 < best < len(prices):
-            self._report("bid", f"rover {bid.bidder!r} sent {len(prices)} prices, asked for {best}", rover=bid.bidder)
-        for task, price in prices.items():
-            if not any(task in q and price <= q[task] + eps + _tol(q[task]) for q in quotes):
-                self._report(
-                    "bid_price",
-                    f"rover {bid.bidder!r} bid {price} on {task!r} in auction {bid.auction}: above its cheapest "
-                    f"insertion {quotes[0].get(task)} + epsilon {eps:g} (a WHISTLING price is at most that)",
-                    task,
-                    bid.bidder,
-                )
-
     def _check_award_delivery(self, session: MarketSession, buyer: RoboTrader, award: Award) -> None:
         known = self._awards.get(award.award)
         if known is None or known != award:
@@ -332,17 +304,7 @@ class MarketInvariants(MarketMonitor):
         self._extend(found)
         if taken:  # the buyer took it now
             self.stats["takes"] += 1
-            k = session.problem.rover_index[buyer.name]
-            added = session.problem.route_cost(k, list(after)) - session.problem.route_cost(k, list(before))
-            eps = session.config.epsilon
-            if not award.mandatory and added > award.price - eps + _tol(award.price) and _static(buyer):
-                self._report(
-                    "commitment",
-                    f"{buyer.name!r} took {award.label!r} at {award.price} but its route cost rose by {added:.9g} s "
-                    f"(more than the price - epsilon {eps:g})",
-                    award.task,
-                    buyer.name,
-                )
+            self._extend(commitment_violations(session.problem, buyer, award, before, after, session.config.epsilon))
             self.stats["bundle_takes"] += bool(award.bundle)
             if award.seller != OPTRADER:
                 self._trade_part(
@@ -451,16 +413,8 @@ class MarketInvariants(MarketMonitor):
             saving = p.route_cost(k, list(before)) - p.route_cost(k, [i for i in before if i not in js])
             reserve = rec.bundle_reserves.get(a.tasks, -math.inf) if a.bundle else rec.reserves.get(a.task, -math.inf)
             after = tuple(session.traders[seller].scheduler.route)  # type: ignore[attr-defined]
-            if _searched(session):  # a WHISTLING reserve: at least the splice saving, at most the real one
-                real = p.route_cost(k, list(before)) - p.route_cost(k, list(after))
-                if not saving - _tol(saving) <= reserve <= real + _tol(real):
-                    self._report(
-                        "reserve",
-                        f"{seller!r} recorded reserve {reserve} for {a.label!r}: not between its splice saving "
-                        f"{saving:.9g} and what the sale saved it {real:.9g}",
-                        a.task,
-                        seller,
-                    )
+            if searched(session):  # a WHISTLING reserve: at least the splice saving, at most the real one
+                self._extend(reserve_violations(p, seller, a, reserve, before, after))
                 saving = reserve
             elif abs(reserve - saving) > _tol(saving):
                 self._report(
@@ -475,7 +429,7 @@ class MarketInvariants(MarketMonitor):
                 )
             eps = session.config.epsilon
             key = (rec.auctioneer, rec.auction, a.buyer)
-            if _searched(session):  # the bid was checked against the quotes; the sale lowers the estimated
+            if searched(session):  # the bid was checked against the quotes; the sale lowers the estimated
                 self._trade_part(
                     session, a, self._travel(session, seller, after) - self._travel(session, seller, before)
                 )

@@ -19,23 +19,25 @@ insertion price, nor a reserve below the splice saving.
 
 The budget.  A rover prices every offered task in every auction (about
 2,000 fresh prices per 50 x 6 market) and one whole WHISTLING run costs
-about 2 ms, so the search is spent where a price can matter:
+about 0.5-2 ms, so the search is spent where a price can matter:
 
 * a question for the ``best`` lowest prices (the OpTrader's calls) has its
   ``POOL_PER_WINNER * best + POOL_EXTRA`` cheapest candidates by insertion
   improved by WHISTLING's local search around the new task (2-opt and
-  or-opt on the new edges only, where the schedule was a local optimum
-  before); a question for every price (a RoboTrader's auction) has all of
-  them improved; the others keep their insertion price, a price the rover
-  can meet;
-* the :data:`FULL_SEARCHES` cheapest of a question also get WHISTLING's
-  value-biased constructions (:func:`search`);
-* a reserve (single or bundle) is the saving after the local search around
-  the splice; a bundle bid is its exact insertion after the local search
-  around its tasks.
+  or-opt on the new edges only; the schedule was a local optimum before),
+  and the :data:`FULL_SEARCHES` cheapest of them after that also get
+  WHISTLING's value-biased constructions (:func:`search`);
+* a question for every price (a RoboTrader's auction) has its
+  :data:`POOL_ANY` cheapest candidates improved by the local search;
+* the other candidates keep their insertion price, a price the rover can
+  meet;
+* a reserve (single or bundle) is the saving after the local search on
+  the edges the splice made; a bundle bid is its exact insertion after the
+  local search around its tasks.
 
-Measured on the Mars field (``benchmarks/bench_contracts.py``): the local
-search finds about 95 % of what the whole search finds for a candidate.
+Measured on the Mars field: the local search alone finds about 95 % of what
+the whole search finds for a candidate, and larger pools changed no plan of
+``benchmarks/bench_contracts.py`` (50 x 6, seeds 0-9, MAPA 1 / 3 / 6).
 Each whole search draws from a generator seeded by the scheduler's pricing
 seed, its version and the task, so a price does not depend on which other
 questions came first, and the same seed gives the same plan, bit for bit.
@@ -49,10 +51,19 @@ from collections.abc import Collection, Sequence
 
 import numpy as np
 
-from marsmarket.scheduling.routes import descend, edges_at, extended_matrix
+from marsmarket.scheduling.routes import descend, extended_matrix
 from marsmarket.scheduling.whistling import WhistlingParams, whistling
 
-__all__ = ["FULL_SEARCHES", "POOL_EXTRA", "POOL_PER_WINNER", "PRICINGS", "polish_around", "search"]
+__all__ = [
+    "FULL_SEARCHES",
+    "POOL_ANY",
+    "POOL_EXTRA",
+    "POOL_PER_WINNER",
+    "PRICINGS",
+    "polish_around",
+    "polish_edges",
+    "search",
+]
 
 #: How bids and reserves are priced: cheapest insertion / splice (the default) or WHISTLING.
 PRICINGS = ("insertion", "whistling")
@@ -61,9 +72,11 @@ PRICINGS = ("insertion", "whistling")
 FULL_SEARCHES = 1
 
 #: A question for the ``best`` lowest prices has its ``POOL_PER_WINNER * best + POOL_EXTRA`` cheapest
-#: candidates by insertion searched; the others keep their insertion price.
-POOL_PER_WINNER = 4
-POOL_EXTRA = 4
+#: candidates by insertion searched, one for every price its ``POOL_ANY`` cheapest; the others keep
+#: their insertion price.
+POOL_PER_WINNER = 2
+POOL_EXTRA = 2
+POOL_ANY = 4
 
 
 def polish_around(start: np.ndarray, dist: np.ndarray, route: Sequence[int], changed: Collection[int]) -> list[int]:
@@ -78,13 +91,33 @@ def polish_around(start: np.ndarray, dist: np.ndarray, route: Sequence[int], cha
     >>> polish_around(xs, d, [0, 2, 1], [2])
     [0, 1, 2]
     """
+    pos = {t: i for i, t in enumerate(route)}
+    edges = [(route[pos[t] - 1] if pos[t] else None, t) for t in changed]
+    edges += [(t, route[pos[t] + 1]) for t in changed if pos[t] + 1 < len(route)]
+    return polish_edges(start, dist, route, edges)
+
+
+def polish_edges(
+    start: np.ndarray, dist: np.ndarray, route: Sequence[int], edges: Collection[tuple[int | None, int]]
+) -> list[int]:
+    """``route`` after WHISTLING's local search on ``edges`` only (task pairs ``(a, b)``, ``a`` None for
+    the edge from the rover; the route was a local optimum but for them); never longer.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> xs = np.array([1.0, 2.0, 3.0])
+    >>> d = np.abs(xs[:, None] - xs[None, :])
+    >>> polish_edges(xs, d, [0, 2, 1], [(0, 2)])
+    [0, 1, 2]
+    """
     k = len(route)
-    if k < 3 or not changed:
+    if k < 3 or not edges:
         return list(route)
     m = extended_matrix(start, dist, route)
     local = {t: i for i, t in enumerate(route)}
     q = np.concatenate(([k], np.arange(k), [k + 1]))
-    q = descend(m, q, edges_at(q, [local[t] for t in changed]))
+    q = descend(m, q, [(k if a is None else local[a], local[b]) for a, b in edges])
     return [route[i] for i in q[1:-1].tolist()]
 
 

@@ -249,7 +249,7 @@ def descend(m: np.ndarray, q: np.ndarray, dirty: list[tuple[int, int]] | None) -
         return q
     if dirty is None:
         dirty = all_edges(q)[::-1]  # popped from the end: start at the rover
-    pos = np.empty(q.size, dtype=np.intp)
+    pos = np.empty(int(q.max()) + 1, dtype=np.intp)  # node ids need not be 0..k+1 (a subset of a matrix)
     pos[q] = np.arange(q.size)
     while dirty:
         u, v = dirty.pop()

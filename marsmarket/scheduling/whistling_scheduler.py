@@ -11,13 +11,22 @@ WHISTLING finds them and the scheduler keeps the routes it priced
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Collection, Sequence
 
 import numpy as np
 
 from marsmarket.errors import InputError
 from marsmarket.insertion import insertion_costs
-from marsmarket.scheduling.pricing import FULL_SEARCHES, POOL_EXTRA, POOL_PER_WINNER, PRICINGS, polish_around, search
+from marsmarket.scheduling.pricing import (
+    FULL_SEARCHES,
+    POOL_ANY,
+    POOL_EXTRA,
+    POOL_PER_WINNER,
+    PRICINGS,
+    polish_around,
+    search,
+)
 from marsmarket.scheduling.routes import Geometry, descend
 from marsmarket.scheduling.scheduler import _RouteScheduler
 from marsmarket.scheduling.whistling import WhistlingParams, whistling
@@ -98,26 +107,42 @@ class WhistlingScheduler(_RouteScheduler):
         self._slot_matrix = None
         self._bundle_polished.clear()
 
-    def _polish_insertion(self, t: int, at: int) -> list[int]:
-        """The route with ``t`` inserted before position ``at``, after WHISTLING's local search around it.
+    def _matrix(self) -> np.ndarray:
+        """The local search's matrix of the route, built once per version: the route's tasks are
+        0..k-1, k a spare slot for a candidate, k+1 the rover, k+2 the end."""
+        m = self._slot_matrix
+        if m is None:
+            k = len(self._route)
+            m = self._slot_matrix = np.zeros((k + 3, k + 3))
+            r = np.asarray(self._route, dtype=np.intp)
+            m[:k, :k] = self.geo.dist[np.ix_(r, r)]
+            m[k + 1, :k] = self.geo.start_dist[self.rover, r]
+        return m
 
-        The search matrix of the route is built once per version, with a spare row for the candidate.
-        """
+    def _polish_insertion(self, t: int, at: int) -> list[int]:
+        """The route with ``t`` inserted before position ``at``, after WHISTLING's local search around it."""
         route, k = self._route, len(self._route)
         if k < 2:
             return [*route[:at], t, *route[at:]]
-        m = self._slot_matrix
-        if m is None:
-            m = self._slot_matrix = np.zeros((k + 3, k + 3))
-            r = np.asarray(route, dtype=np.intp)
-            m[:k, :k] = self.geo.dist[np.ix_(r, r)]
-            m[k + 1, :k] = self.geo.start_dist[self.rover, r]
-        r = np.asarray(route, dtype=np.intp)
-        m[k, :k] = m[:k, k] = self.geo.dist[t, r]
+        m = self._matrix()
+        m[k, :k] = m[:k, k] = self.geo.dist[t, np.asarray(route, dtype=np.intp)]
         m[k + 1, k] = self.geo.start_dist[self.rover, t]
         q = np.concatenate(([k + 1], np.arange(at), [k], np.arange(at, k), [k + 2]))
         q = descend(m, q, [(int(q[at]), k), (k, int(q[at + 2]))])
         return [t if i == k else route[i] for i in q[1:-1].tolist()]
+
+    def _polish_removal(self, gone: Collection[int]) -> list[int]:
+        """The route without ``gone``, after WHISTLING's local search on the edges the splices made."""
+        route, k = self._route, len(self._route)
+        keep = [i for i, t in enumerate(route) if t not in gone]
+        if len(keep) < 3:
+            return [route[i] for i in keep]
+        path = [-1, *keep, k]  # the rover and the end as -1 and k: an old edge joins i and i + 1
+        made = [(a, b) for a, b in itertools.pairwise(path) if b != a + 1]
+        ids = {-1: k + 1, k: k + 2}
+        q = np.array([k + 1, *keep, k + 2], dtype=np.intp)
+        q = descend(self._matrix(), q, [(ids.get(a, a), ids.get(b, b)) for a, b in made])
+        return [route[i] for i in q[1:-1].tolist()]
 
     def add_costs(self, tasks: np.ndarray, best: int = 0) -> np.ndarray:
         if not self._whistling:
@@ -133,7 +158,7 @@ class WhistlingScheduler(_RouteScheduler):
             self._at.update(zip(fresh.tolist(), pos.tolist(), strict=True))
         price = self._prices[tasks]
         order = np.lexsort((tasks, price)).tolist()
-        for i in order[: POOL_PER_WINNER * best + POOL_EXTRA if best > 0 else len(order)]:
+        for i in order[: POOL_PER_WINNER * best + POOL_EXTRA if best > 0 else POOL_ANY]:
             t = int(tasks[i])
             if price[i] == np.inf:
                 break
@@ -143,9 +168,9 @@ class WhistlingScheduler(_RouteScheduler):
                 cost = (self._length(new) - base) / self._speed + self._durations[t]
                 self._prices[t] = self._keep(("add", (t,)), new, cost, self._prices[t])
         price = self._prices[tasks]
-        for i in np.lexsort((tasks, price))[: min(best or FULL_SEARCHES, FULL_SEARCHES)].tolist():
+        for i in np.lexsort((tasks, price))[: min(best, FULL_SEARCHES)].tolist():
             t = int(tasks[i])  # the cheapest: the constructions too
-            if price[i] == np.inf or t in self._searched:
+            if price[i] == np.inf or t in self._searched or t not in self._polished:
                 continue
             self._searched.add(t)
             old = self._priced[("add", (t,))]
@@ -155,24 +180,13 @@ class WhistlingScheduler(_RouteScheduler):
                 self._prices[t] = self._keep(("add", (t,)), new, cost, self._prices[t])
         return self._prices[tasks]
 
-    def _spliced(self, gone: Collection[int]) -> tuple[list[int], list[int]]:
-        """The route without ``gone`` and the tasks the splices joined."""
-        r = self._route
-        rest = [t for t in r if t not in gone]
-        joined = {r[i + 1] for i in range(len(r) - 1) if r[i] in gone and r[i + 1] not in gone}
-        joined |= {r[i - 1] for i in range(1, len(r)) if r[i] in gone and r[i - 1] not in gone}
-        return rest, [t for t in rest if t in joined]
-
     def _whistling_saving(self, tasks: tuple[int, ...], splice: float) -> float:
         key = ("rm", tasks)
         new = self._priced.get(key)
-        if new is None:  # WHISTLING's local search around the splice
-            rest, joined = self._spliced(set(tasks))
-            new = self._priced[key] = polish_around(self.geo.start_dist[self.rover], self.geo.dist, rest, joined)
-        saving = (self._length(self._route) - self._length(new)) / self._speed + float(
-            self._durations[list(tasks)].sum()
-        )
-        return max(saving, splice)
+        if new is None:  # WHISTLING's local search on the edge(s) the splice made
+            new = self._priced[key] = self._polish_removal(set(tasks))
+        saving = (self._length(self._route) - self._length(new)) / self._speed
+        return max(saving + float(self._durations[list(tasks)].sum()), splice)
 
     def removal_saving(self, task: int) -> float:
         splice = super().removal_saving(task)
