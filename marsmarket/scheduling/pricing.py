@@ -32,8 +32,9 @@ about 0.5-2 ms, so the search is spent where a price can matter:
 * the other candidates keep their insertion price, a price the rover can
   meet;
 * a reserve (single or bundle) is the saving after the local search on
-  the edges the splice made; a bundle bid is its exact insertion after the
-  local search around its tasks.
+  the edges the splice made; the :data:`BUNDLE_POOL` cheapest bundles of a
+  question get the local search around their tasks after their exact
+  insertion, the others keep their exact insertion price.
 
 Measured on the Mars field: the local search alone finds about 95 % of what
 the whole search finds for a candidate, and larger pools changed no plan of
@@ -55,6 +56,7 @@ from marsmarket.scheduling.routes import descend, extended_matrix
 from marsmarket.scheduling.whistling import WhistlingParams, whistling
 
 __all__ = [
+    "BUNDLE_POOL",
     "FULL_SEARCHES",
     "POOL_ANY",
     "POOL_EXTRA",
@@ -77,6 +79,9 @@ FULL_SEARCHES = 1
 POOL_PER_WINNER = 2
 POOL_EXTRA = 2
 POOL_ANY = 4
+
+#: The cheapest bundles of a question that get the local search around their tasks.
+BUNDLE_POOL = 2
 
 
 def polish_around(start: np.ndarray, dist: np.ndarray, route: Sequence[int], changed: Collection[int]) -> list[int]:

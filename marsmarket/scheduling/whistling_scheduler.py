@@ -19,6 +19,7 @@ import numpy as np
 from marsmarket.errors import InputError
 from marsmarket.insertion import insertion_costs
 from marsmarket.scheduling.pricing import (
+    BUNDLE_POOL,
     FULL_SEARCHES,
     POOL_ANY,
     POOL_EXTRA,
@@ -198,14 +199,17 @@ class WhistlingScheduler(_RouteScheduler):
             return out
         start, dist = self.geo.start_dist[self.rover], self.geo.dist
         base = self._length(self._route)
-        for i in np.flatnonzero(out < np.inf).tolist():
+        finite = np.flatnonzero(out < np.inf)
+        pool = set(finite[np.argsort(out[finite], kind="stable")][:BUNDLE_POOL].tolist())  # the cheapest few
+        for i in finite.tolist():
             b = tuple(bundles[i])
             known = self._bundle_polished.get(b)
-            if known is None:
+            if known is None and i in pool:
                 new = polish_around(start, dist, self._bundle_insertion(b)[1], b)
                 cost = (self._length(new) - base) / self._speed + float(self._durations[list(b)].sum())
                 known = self._bundle_polished[b] = self._keep(("add", b), new, cost, float(out[i]))
-            out[i] = known
+            if known is not None:
+                out[i] = known
         return out
 
     def bundle_saving(self, tasks: Sequence[int]) -> float:
