@@ -349,7 +349,7 @@ class _Fleet:
 
     def _deaths(self, result: dict[str, Any]) -> None:
         """A killed rover's death goes into the trace (a ``crash`` instead when a new process rejoined for it)."""
-        rejoined = {p["agent"] for p in result.get("processes", []) if p.get("restored") and not p.get("fenced")}
+        rejoined = {p["agent"] for p in result.get("processes", []) if p.get("restored")}
         trace = result.setdefault("trace", [])
         for f in self.applied:
             if f["fault"] == "kill":
@@ -369,6 +369,8 @@ class _Fleet:
     def _apply(self, what: str, fault: Fault, now: float) -> None:
         child = self.rovers.get(fault.rover)
         if what == "restart":
+            if child is not None and "SIGKILL" in child.signalled:
+                child.wait(10.0)  # killed a moment ago: the kernel may not have torn it down yet
             if child is not None and not child.poll():
                 log.warning("--restart %s@%g: its process still runs; not restarted", fault.rover, fault.at)
                 return

@@ -69,7 +69,6 @@ class OpNode(Node):
         self.status: dict[str, Status] = {}
         self.planned: dict[str, tuple[str, ...]] = {}  # each rover's holdings as it first reported them parked
         self.reports: dict[str, dict[str, Any]] = {}
-        self.fenced: set[str] = set()
         self.op: OpTraderAgent | None = None
         self.start_msg: dict[str, Start] = {}
         self.phase = "join"
@@ -98,15 +97,11 @@ class OpNode(Node):
         msg, who = env.message, env.sender.removeprefix("ctl/")
         if isinstance(msg, Ready) and msg.agent == who:
             self.ready.add(who)
-            if msg.fenced:
-                self.fenced.add(who)
         elif isinstance(msg, Status) and msg.agent == who:
             self.status[who] = msg
             fq = self.watcher.first_quiet
             if fq is not None and msg.parked is not None and list(msg.parked) == fq["key"]:
                 self.planned.setdefault(who, msg.holdings)
-            if msg.fenced:
-                self.fenced.add(who)
         elif isinstance(msg, Report) and msg.agent == who:
             self.reports[who] = json.loads(msg.body)
 
@@ -127,7 +122,7 @@ class OpNode(Node):
         op = OpTraderAgent(
             self.clock, self.bus, Account(OPTRADER), o.config, Team(self.robots), Mode.parse(o.mode), problem,
             o.mapa, np.random.default_rng(streams[0]), heartbeat_period=m.heartbeat_period,
-            heartbeat_timeout=m.heartbeat_timeout, observer=self.trace, watch_while_trading=True,
+            heartbeat_timeout=m.heartbeat_timeout, observer=self.trace, watch_while_trading=True, acknowledge=True,
         )  # fmt: skip
         op.observer = self.watcher
         self.op = op
@@ -144,7 +139,13 @@ class OpNode(Node):
 
     def _live(self) -> list[str]:
         assert self.op is not None
-        return [r for r in self.robots if r not in self.op.dead and r not in self.fenced]
+        return [r for r in self.robots if r not in self.op.dead]
+
+    def _may_return(self) -> bool:
+        """Whether a rover declared dead still runs (its presence token is here): stopped or starved, or a
+        new process of it, it will rejoin, so the tasks only it can do are not lost yet."""
+        assert self.op is not None
+        return any(r in self.presence.present for r in self.op.dead)
 
     def _market_settled(self) -> bool:
         """Every live trader parked on the OpTrader's (non-blocked) announcement, nothing in flight."""
@@ -152,6 +153,8 @@ class OpNode(Node):
         assert op is not None
         q = op.parked
         if q is None or q.blocked or op.outbox or op.census or any(op.notify.values()) or op.offerable():
+            return False
+        if self._may_return():  # a rover declared dead by mistake rejoins first
             return False
         key = token_key(q)
         for r in self._live():
@@ -167,12 +170,12 @@ class OpNode(Node):
         if self.quiet_at is None and self.watcher.first_quiet is not None:
             self.quiet_at = self.watcher.first_quiet["t"]
             self._event("quiescent", t=self.quiet_at)
-        if self.phase in ("market", "mission") and not self._live():
-            self.stopped, self.phase = "no-rovers", "finish"  # every rover dead or fenced: nothing can happen
+        if self.phase in ("market", "mission") and not self._live() and not self._may_return():
+            self.stopped, self.phase = "no-rovers", "finish"  # every rover dead: nothing can happen
         elif self.phase == "market" and self._market_settled():
             self.phase = "finish"
         elif self.phase == "mission" and self.quiet_at is not None:
-            if op.finished() and op.parked is not None:
+            if op.finished() and op.parked is not None and not (op.lost() and self._may_return()):
                 self.phase = "finish"
             elif now - self.quiet_at > self.options.mission.max_time:
                 self.stopped, self.phase = "time-cap", "finish"
