@@ -60,3 +60,20 @@ def test_bundles_of_tasks_not_offered_are_ignored() -> None:
     """A bundle naming a task that is not on offer (or a task twice) cannot win."""
     bids = {"r1": Bid(1, "r1", (("a", 5.0),), ((("a", "z"), 1.0), (("a", "a"), 1.0)))}
     assert clear_combinatorial(bids, ("a", "b"), 2, {"a": 0, "b": 1}) == [("r1", ("a",), 5.0)]
+
+
+many = st.tuples(
+    st.sampled_from(["r1", "r2", "r3", "r4", "r5"]),
+    st.lists(st.sampled_from("abcdefg"), min_size=1, max_size=3, unique=True).map(tuple),
+    st.integers(-5, 60).map(float),
+)
+
+
+@given(st.lists(many, max_size=14), st.integers(1, 6))
+def test_branch_and_bound_is_exact_with_many_bidders_and_negative_prices(cands: list, mapa: int) -> None:  # type: ignore[type-arg]
+    """With five bidders, MAPA up to 6 and prices below zero (WHISTLING pricing) brute force still agrees."""
+    won = winner_determination(cands, mapa)
+    tasks = [t for _, ts, _ in won for t in ts]
+    assert len(tasks) <= mapa and len(set(tasks)) == len(tasks) and len({b for b, _, _ in won}) == len(won)
+    count, price = _brute(cands, mapa)
+    assert len(tasks) == count and abs(sum(p for _, _, p in won) - price) < 1e-6
