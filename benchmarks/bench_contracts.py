@@ -178,7 +178,12 @@ def main() -> None:
     ap.add_argument("--skip-faults", action="store_true")
     ap.add_argument("--skip-tiny", action="store_true")
     ap.add_argument("--segments", type=int, default=0, help="also the segment-move diagnosis on this many seeds")
+    ap.add_argument("--variants", help="comma-separated variant names to run (default all; paper always)")
     a = ap.parse_args()
+    if a.variants:
+        keep = {"paper", *a.variants.split(",")}
+        for name in [n for n in VARIANTS if n not in keep]:
+            del VARIANTS[name]
     if not a.skip_quality:
         _quality(50, 6, a.seeds, a.exact_seconds, repeat=a.repeat)
     if a.large:

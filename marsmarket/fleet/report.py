@@ -144,7 +144,8 @@ def fleet_result(node: OpNode, mine: dict[str, Any], wall_time: float, market_wa
     counts = merge_counts(states)
     result = MarketResult(
         problem=problem, plan=plan, mode=op.mode.value, mapa=op.mapa, seed=o.seed, epsilon=o.config.epsilon,
-        scheduler=o.config.scheduler.kind, sync=op.sync.value, auctions=sum(s["auctions"] for s in states),
+        scheduler=o.config.scheduler.kind, sync=op.sync.value, clearing=o.config.clearing,
+        contracts=o.config.contracts, pricing=o.config.pricing, auctions=sum(s["auctions"] for s in states),
         awards=awards, op_awards=op.awards_made, trades=awards - op.awards_made,
         rejected=sum(s["rejected"] for s in states), rounds=max(s["rounds"] for s in states),
         turns=max(s["turns"] for s in states), quiescent=quiescent,
