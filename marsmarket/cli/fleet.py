@@ -88,6 +88,7 @@ def cmd_fleet(args: argparse.Namespace) -> int:
     op_args = ["--mode", args.mode, "--mapa", str(args.mapa), "--seed", str(args.seed),
                "--epsilon", repr(args.epsilon), "--auction-seconds", repr(args.auction_seconds),
                "--scheduler", args.scheduler, "--iterations", str(args.iterations), "--sync", args.sync,
+               "--clearing", args.clearing, "--contracts", args.contracts, "--pricing", args.pricing,
                "--ack-timeout", repr(config.ack_timeout), "--token-tries", str(config.token_tries),
                "--speed", repr(args.speed), "--heartbeat-period", repr(mission.heartbeat_period),
                "--heartbeat-timeout", repr(mission.heartbeat_timeout), "--max-time", repr(mission.max_time),
