@@ -1,15 +1,19 @@
-"""Benchmark of the bundle contracts (issue 10): quality, time, faults, how often the optimum is reached.
+"""Benchmark of the bundle and swap contracts (issue 10): quality, time, faults, how often the optimum is reached.
 
 A script that measures and prints (never a test).  Usage::
 
     python benchmarks/bench_contracts.py                    # every part, 50 x 6 seeds 0-9
     python benchmarks/bench_contracts.py --skip-faults --skip-tiny
     python benchmarks/bench_contracts.py --large            # also 200 x 10, 3 seeds
+    python benchmarks/bench_contracts.py --variants paper,swap,all --skip-faults --skip-tiny
+    python benchmarks/bench_contracts.py --skip-quality --skip-faults --skip-tiny --neighbourhoods 10
 
 Variants: ``paper`` (the paper's clearing and single-task contracts),
 ``combinatorial`` (OpTrader winner determination over bundle bids),
 ``bundle`` (RoboTraders also sell adjacent pairs), ``combinatorial+bundle``,
-and the same with ``--pricing whistling`` (bids and reserves priced by the
+``swap`` (RoboTraders also exchange one task each with a bidder), ``all``
+(bundles and swaps) and ``combinatorial+all`` (every contract on), ``whistling`` and
+``combinatorial+bundle+whistling`` (``--pricing whistling``: bids and reserves priced by the
 schedulers' WHISTLING search).  Quality is the gap of OTnorm and OTafter to the
 exact solver's proven optimum (``solvers.solve_exact``; a seed it does not
 prove is reported and left out).  Time is the time to quiescence: every
@@ -18,9 +22,12 @@ time of each is kept (the machine may be shared); the ratio is the median
 over seeds of variant / paper on the same seed (the median wall time is
 printed too).
 Faults: seeded runs under 30 % loss + 30 % duplication + reordering with
-the invariant monitor (every task held once, bundles all or nothing, every
-contract lowering the real cost by more than epsilon).  Tiny: the share of
-runs that reach the brute-force optimum.
+the invariant monitor (every task held once, bundles and swaps all or
+nothing, every contract lowering the real cost by more than epsilon).  Tiny:
+the share of runs that reach the brute-force optimum.  Neighbourhoods: at
+the paper's OTnorm MAPA 1 outcome, the best gain of any single move, swap,
+3-chain and 3-cycle of single moves (insertion priced, splice removal): what
+swaps and K-swaps could still find there.
 """
 
 from __future__ import annotations
@@ -30,6 +37,8 @@ import math
 import statistics
 import time
 from collections import Counter
+
+import numpy as np
 
 from marsmarket.bus.sim import Faults
 from marsmarket.gap import relative_gap
@@ -43,6 +52,9 @@ VARIANTS = {
     "combinatorial": MarketConfig(clearing="combinatorial"),
     "bundle": MarketConfig(contracts="bundle"),
     "combinatorial+bundle": MarketConfig(clearing="combinatorial", contracts="bundle"),
+    "swap": MarketConfig(contracts="swap"),
+    "all": MarketConfig(contracts="all"),
+    "combinatorial+all": MarketConfig(clearing="combinatorial", contracts="all"),
     "whistling": MarketConfig(pricing="whistling"),
     "combinatorial+bundle+whistling": MarketConfig(clearing="combinatorial", contracts="bundle", pricing="whistling"),
 }
@@ -98,6 +110,25 @@ def _quality(
                 )
 
 
+def _timing(seeds: int, repeats: int) -> None:
+    print(f"== Wall time to quiescence, 50 x 6 OTnorm, seeds 0-{seeds - 1} x {repeats}, the variants interleaved "
+          "(so a load change hits all alike): median, and its ratio to the paper's rules'")  # fmt: skip
+    for mapa in (1, 3, 6):
+        times: dict[str, list[float]] = {name: [] for name in VARIANTS}
+        for _ in range(repeats):
+            for s in range(seeds):
+                p = mars(s)
+                for name, cfg in VARIANTS.items():
+                    t0 = time.perf_counter()
+                    run_market(p, "otnorm", mapa, seed=s, config=cfg)
+                    times[name].append(time.perf_counter() - t0)
+        base = statistics.median(times["paper"])
+        cells = [
+            f"{n} {1000 * statistics.median(t):.0f} ms ({statistics.median(t) / base:.2f}x)" for n, t in times.items()
+        ]
+        print(f"  MAPA {mapa}: " + ", ".join(cells), flush=True)
+
+
 def _faults(runs: int, rocks: int, rovers: int) -> None:
     print(f"== Faults: {runs} seeded runs per variant, {rocks} x {rovers}, OTnorm MAPA 1/3/6 in turn, "
           "30% loss + 30% duplication + reordering, invariant monitor on every message")  # fmt: skip
@@ -115,8 +146,9 @@ def _faults(runs: int, rocks: int, rovers: int) -> None:
             stats["rejected"] += res.rejected
         print(
             f"  {name:<21} runs with a violation {bad}/{runs}, not quiescent {stuck}; trades {stats['trades']} "
-            f"(bundles {stats['bundle_trades']}), bundle awards taken {stats['bundle_takes']}, refused "
-            f"{stats['rejected']}, trades not lowering the real cost {stats['trades_not_lowering_travel']} "
+            f"(bundles {stats['bundle_trades']}, swaps {stats['swap_trades']}), bundle awards taken "
+            f"{stats['bundle_takes']}, swaps taken {stats['swap_takes']} and completed {stats['swap_returns']}, "
+            f"refused {stats['rejected']}, trades not lowering the real cost {stats['trades_not_lowering_travel']} "
             f"({time.perf_counter() - t0:.0f} s)",
             flush=True,
         )
@@ -165,6 +197,65 @@ def _segment_moves(seeds: int, longest: int) -> None:
         print(f"  seed {s}: " + ", ".join(f"{n}: {g:+.2f}" for n, g in sorted(best.items())), flush=True)
 
 
+def _neighbourhoods(seeds: int, variant: str = "paper", mapa: int = 1) -> None:
+    from marsmarket.insertion import insertion_costs
+
+    print(
+        f"== What swaps and K-swaps could still find at the {variant} OTnorm MAPA {mapa} outcome, 50 x 6: the best "
+        "gain (s) of a single move, a swap, a 3-chain (a->b->c) and a 3-cycle of single moves (insertion priced)"
+    )
+    for s in range(seeds):
+        p = mars(s)
+        res = run_market(p, "otnorm", mapa, seed=s, config=VARIANTS[variant])
+        routes = {p.rover_index[k]: [p.task_index[t] for t in seq] for k, seq in res.plan.routes.items()}
+        everything = np.arange(p.n_tasks)
+        ins, rem, ex = {}, {}, {}
+        for k, r in routes.items():
+            cost, _ = insertion_costs(p, k, r, everything)
+            ins[k] = np.where(p.capable[k] & ~np.isin(everything, r), cost, np.inf)
+            for i, t in enumerate(r):
+                rest = r[:i] + r[i + 1 :]
+                rem[k, t] = p.route_cost(k, r) - p.route_cost(k, rest)
+                cost, _ = insertion_costs(p, k, rest, everything)
+                ex[k, t] = np.where(p.capable[k] & ~np.isin(everything, r), cost, np.inf) - rem[k, t]
+        owner = {t: k for k, r in routes.items() for t in r}
+        move = max((rem[a, t] - ins[b][t] for t, a in owner.items() for b in routes if b != a), default=-math.inf)
+        swap = chain = cycle = -math.inf
+        for t, a in owner.items():
+            for u, b in owner.items():
+                if b == a:
+                    continue
+                swap = max(swap, -(ex[a, t][u] + ex[b, u][t]))
+                for c in routes:
+                    if c not in (a, b):
+                        chain = max(chain, rem[a, t] - ex[b, u][t] - ins[c][u])
+                        cycle = max([cycle, *(-(ex[a, t][w] + ex[b, u][t] + ex[c, w][u]) for w in routes[c])])
+        print(f"  seed {s}: move {move:+.2f}, swap {swap:+.2f}, 3-chain {chain:+.2f}, 3-cycle {cycle:+.2f}", flush=True)
+
+
+def _gap_split(seeds: int, limit: float) -> None:
+    from marsmarket.problem import Problem
+    from solvers import solve_exact
+
+    print("== The paper's OTnorm MAPA 1 gap, 50 x 6, split: sequencing (each market route against its own proven "
+          "optimal order) and assignment (the rest, to the proven optimum)")  # fmt: skip
+    for s in range(seeds):
+        p = mars(s)
+        res = run_market(p, "otnorm", 1, seed=s)
+        opt = _optimum(50, 6, s, limit)
+        if opt is None:
+            print(f"  seed {s}: optimum not proven", flush=True)
+            continue
+        ordered = 0.0
+        for rover, route in res.plan.routes.items():
+            if route:
+                one = Problem((p.rovers[p.rover_index[rover]],), tuple(p.tasks[p.task_index[t]] for t in route))
+                ordered += float(solve_exact(one, objective="minsum", time_limit=limit).objective or math.nan)
+        gap, seq = (res.cost() - opt) / opt, (res.cost() - ordered) / opt
+        print(f"  seed {s}: gap {100 * gap:.2f}% = sequencing {100 * seq:.2f}% + assignment {100 * (gap - seq):.2f}%",
+              flush=True)  # fmt: skip
+
+
 def main() -> None:
     """Parse the options and run the parts."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -178,12 +269,19 @@ def main() -> None:
     ap.add_argument("--skip-faults", action="store_true")
     ap.add_argument("--skip-tiny", action="store_true")
     ap.add_argument("--segments", type=int, default=0, help="also the segment-move diagnosis on this many seeds")
-    ap.add_argument("--variants", help="comma-separated variant names to run (default all; paper always)")
+    ap.add_argument("--neighbourhoods", type=int, default=0, help="also the swap / K-swap diagnosis on this many seeds")
+    ap.add_argument(
+        "--timing", type=int, default=0, help="also the interleaved wall-time comparison, this many repeats"
+    )
+    ap.add_argument("--split", type=int, default=0, help="also the MAPA 1 gap split (sequencing, assignment)")
+    ap.add_argument("--at", default="paper:1", help="the variant and MAPA the diagnosis looks at (paper:1)")
+    ap.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated variants (paper first)")
     a = ap.parse_args()
-    if a.variants:
-        keep = {"paper", *a.variants.split(",")}
-        for name in [n for n in VARIANTS if n not in keep]:
-            del VARIANTS[name]
+    chosen = a.variants.split(",")
+    if chosen[0] != "paper" or not set(chosen) <= set(VARIANTS):
+        ap.error(f"--variants: paper first, then any of {', '.join(VARIANTS)}")
+    for name in [v for v in VARIANTS if v not in chosen]:
+        del VARIANTS[name]
     if not a.skip_quality:
         _quality(50, 6, a.seeds, a.exact_seconds, repeat=a.repeat)
     if a.large:
@@ -194,6 +292,13 @@ def main() -> None:
         _tiny(a.tiny_runs)
     if a.segments:
         _segment_moves(a.segments, 8)
+    if a.split:
+        _gap_split(a.split, a.exact_seconds)
+    if a.timing:
+        _timing(a.seeds, a.timing)
+    if a.neighbourhoods:
+        variant, mapa = a.at.split(":")
+        _neighbourhoods(a.neighbourhoods, variant, int(mapa))
 
 
 if __name__ == "__main__":
