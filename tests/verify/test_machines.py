@@ -10,12 +10,13 @@ from hypothesis import settings
 
 import marsmarket.market.robotrader as robotrader
 from marsmarket.bus.sim import Faults
-from marsmarket.market import Mode
+from marsmarket.market import MarketConfig, Mode
 from marsmarket.market.protocol import Trader
 from marsmarket.market.result import MarketResult
 from marsmarket.market.robotrader import RoboTrader
 from marsmarket.plan import Plan
 from marsmarket.scenarios import mars
+from marsmarket.scheduling.scheduler import SchedulerSpec
 from verify import InvariantViolation
 from verify.machines import STATS, MarketMachine
 
@@ -27,9 +28,10 @@ TestMarketProtocol.__doc__ = "Ownership, ledger and clearing invariants hold aft
 def _machine(mode: str = "otrand", sync: str = "round-robin") -> MarketMachine:
     """The machine started as its ``start`` rule would be, on a fixed problem with a slow bus."""
     m = MarketMachine()
+    config = MarketConfig(epsilon=0.01, scheduler=SchedulerSpec("insertion"), sync=sync)
     m.start(
         problem=mars(0, rocks=6, rovers=3), mode=Mode(mode), mapa=1, seed=0, bus=Faults(delay=3.0, seed=1),
-        kind="insertion", epsilon=0.01, sync=sync, clearing="paper", contracts="single",
+        config=config,
     )  # fmt: skip
     return m
 
