@@ -12,11 +12,16 @@ fault:
   they can do; the ledger differs by exactly the pending prices;
 * bids: every bid answers a call the bidder received, names only tasks it can
   do, and prices each at its cheapest-insertion cost at that moment plus
-  epsilon;
+  epsilon (with WHISTLING pricing, ``MarketConfig.pricing = "whistling"``:
+  at most that, and at most ``best`` prices);
+* commitments: a buyer that takes an award (not a mandatory one) adds at
+  most the price minus epsilon to its real route cost, and a seller saves
+  at least its recorded reserve (the scheduler keeps the route it priced);
 * clearing: the OpTrader awards at most MAPA tasks per auction, one per
   bidder, each at the winner's bid (or at price 0 in random mode); a
   RoboTrader sells at most one task, to a bidder at its bid, strictly below
-  the reserve (its splice-removal saving, recomputed here), and the trade
+  the reserve (its splice-removal saving, recomputed here; with WHISTLING
+  pricing at least that and at most what the sale really saved), and the trade
   lowers the traders' own estimate of total cost (reserve - quoted cost) by
   more than epsilon;
 * at the end: with nothing pending the ledger balances, a quiescent run has
@@ -55,6 +60,7 @@ from marsmarket.market.turns import OPTRADER, Sync
 from marsmarket.problem import Problem
 from verify.bundle_checks import bundle_bid_violations, bundle_move_violations
 from verify.plans import check_plan
+from verify.pricing_checks import commitment_violations, searched, searched_bid_violations
 from verify.quiescence import QuiescenceBound, quiescence_bound
 from verify.robot_clearing import RobotClearingChecks
 from verify.state import capability_violations, ledger_violations, ownership_violations, pending_awards
@@ -238,7 +244,7 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
         route = self._routes.get(trader.name, tuple(trader.scheduler.route))
         costs = insertion_costs(p, p.rover_index[trader.name], route, idx)
         quote = {t: float(c) for t, c in zip(ids, costs.tolist(), strict=True) if c < math.inf}
-        if 0 < call.best < len(quote):  # asked for only its lowest prices (ties by task order)
+        if 0 < call.best < len(quote) and not searched(session):  # only its lowest (ties by task order)
             eps = session.config.epsilon
             lowest = sorted(quote, key=lambda t: (quote[t] + eps, p.task_index[t]))[: call.best]
             quote = {t: quote[t] for t in lowest}
@@ -268,12 +274,16 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
         if bid.bundles:
             call, routes = self._calls[(env_recipient, bid.auction, bid.bidder)]
             self.stats["bundle_bids"] += len(bid.bundles)
-            self._extend(bundle_bid_violations(p, call, bid, routes, eps))
+            self._extend(bundle_bid_violations(p, call, bid, routes, eps, searched(session)))
         if bid.swaps:
             call, routes = self._calls[(env_recipient, bid.auction, bid.bidder)]
             self.stats["swap_offers"] += len(bid.swaps)
             self._extend(swap_bid_violations(p, call, bid, routes, eps))
         prices = dict(bid.prices)
+        if searched(session):
+            called = self._calls.get((env_recipient, bid.auction, bid.bidder))
+            self._extend(searched_bid_violations(bid, quotes, called[0].best if called else 0, eps))
+            return
         if not any(
             q.keys() == prices.keys() and all(abs(prices[t] - (c + eps)) <= _tol(c) for t, c in q.items())
             for q in quotes
@@ -301,6 +311,7 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
         self._extend(found)
         if taken:  # the buyer took it now
             self.stats["takes"] += 1
+            self._extend(commitment_violations(session.problem, buyer, award, before, after, session.config.epsilon))
             self.stats["bundle_takes"] += bool(award.bundle)
             trade = self._awards.get(award.answers, award)  # a return award is part of its swap
             if award.exchange:  # a swap: its return award must be out now, with the task given back

@@ -3,8 +3,9 @@
 A mixin of :class:`verify.invariants.MarketInvariants` (moved out of that
 module to keep it short): at each RoboTrader auction's close, at most one
 contract was sold; a single or bundle sale was below the seller's reserve
-(its splice saving, recomputed) at a quoted price + epsilon and lowers the
-estimated total cost by more than epsilon; a swap is checked by
+(its splice saving, recomputed; with WHISTLING pricing at least that and at
+most what the sale saved: :mod:`verify.pricing_checks`) at a quoted price +
+epsilon and lowers the estimated total cost by more than epsilon; a swap is checked by
 :func:`verify.swap_checks.swap_sale_violations`; and the seller's real
 travel change is recorded for the trade's real-cost check.
 """
@@ -18,6 +19,7 @@ from typing import TYPE_CHECKING
 from marsmarket.market.messages import Award, CallForBids
 from marsmarket.market.protocol import AuctionRecord
 from verify.bundle_checks import brute_bundle_cost
+from verify.pricing_checks import reserve_violations, searched
 from verify.swap_checks import brute_exchange_cost, swap_sale_violations
 from verify.violations import Violation
 
@@ -82,7 +84,10 @@ class RobotClearingChecks:
                 self._report("award", f"{seller!r} sold bundle {a.label!r} it did not offer", a.task, seller)
             saving = p.route_cost(k, list(before)) - p.route_cost(k, [i for i in before if i not in js])
             reserve = rec.bundle_reserves.get(a.tasks, -math.inf) if a.bundle else rec.reserves.get(a.task, -math.inf)
-            if abs(reserve - saving) > _tol(saving):
+            if searched(session):  # a WHISTLING reserve: at least the splice saving, at most the real one
+                self._extend(reserve_violations(p, seller, a, reserve, before, after))
+                saving = reserve
+            elif abs(reserve - saving) > _tol(saving):
                 self._report(
                     "reserve",
                     f"{seller!r} recorded reserve {reserve} for {a.task!r}, splice saving is {saving}",
@@ -95,6 +100,11 @@ class RobotClearingChecks:
                 )
             eps = session.config.epsilon
             key = (rec.auctioneer, rec.auction, a.buyer)
+            if searched(session):  # its bid was checked against the quotes; the sale lowers the estimated
+                self._trade_part(  # cost by reserve - (price - epsilon) > epsilon since price < reserve
+                    session, a, self._travel(session, seller, after) - self._travel(session, seller, before)
+                )
+                continue
             if a.bundle:  # the buyer's price for all of it, on a route it had when called
                 kb = p.rover_index[a.buyer]
                 quoted = [brute_bundle_cost(p, kb, r, js) for r in self._calls.get(key, (None, []))[1]]

@@ -54,6 +54,8 @@ class RoboTrader(MarketTrader):
         jitter: np.random.Generator | None = None,
     ) -> None:
         super().__init__(name, clock, bus, account, config, team, mode, problem)
+        if scheduler.pricing != config.pricing:  # e.g. an agent built without passing the option on
+            raise ValueError(f"{name}: its scheduler prices by {scheduler.pricing}, the market by {config.pricing}")
         self.scheduler = scheduler
         self.epsilon = float(config.epsilon)
         self.rejected_awards: set[str] = set()
@@ -170,7 +172,7 @@ class RoboTrader(MarketTrader):
         idx = self._indices(call.tasks)
         if not len(idx):
             return (), (), ()
-        price = self.scheduler.add_costs(idx) + self.epsilon
+        price = self.scheduler.add_costs(idx, call.best) + self.epsilon
         keep = np.flatnonzero(price < np.inf)
         order = keep[np.lexsort((idx[keep], price[keep]))]  # cheapest first, ties by task order
         if 0 < call.best < len(keep):  # only the lowest can win (ties by task order, as the clearing sorts)
