@@ -19,6 +19,7 @@ from typing import Any
 import pytest
 
 from marsmarket.cli import main
+from marsmarket.formats.trace import read_trace
 
 SMALL = ["--rocks", "6", "--rovers", "3", "--auction-seconds", "0.1", "--timeout", "120"]
 MISSION = ["--rocks", "5", "--rovers", "3", "--auction-seconds", "0.1", "--execute", "--speed", "15",
@@ -69,13 +70,18 @@ def test_kill_during_trading_resells_its_tasks(capsys: pytest.CaptureFixture[str
     _gone(out)
 
 
-def test_kill_during_execution_every_task_done_once(capsys: pytest.CaptureFixture[str]) -> None:
-    """A rover SIGKILLed while driving: its tasks are done by the others, every task exactly once."""
-    code, out = _json(capsys, "fleet", *MISSION, "--seed", "3", "--kill", "r2@15")
+def test_kill_during_execution_every_task_done_once(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """A rover SIGKILLed while driving: its tasks are done by the others, every task exactly once; the trace
+    is a whole mission trace (the one reader takes it, its end record is there) with the death in it."""
+    trace = tmp_path / "fleet.jsonl"
+    code, out = _json(capsys, "fleet", *MISSION, "--seed", "3", "--kill", "r2@15", "--trace", str(trace))
     ex = out["executed"]
     assert code == 0 and ex["success"] and ex["deaths"] == ["r2"]
     assert not ex["lost_tasks"] and not ex["unfinished"] and ex["done_twice"] == []
     assert sorted(ex["completions"]) == sorted(f"rock-{i:02d}" for i in range(1, 6))
+    tf = read_trace(trace)
+    assert tf.ended and tf.header["mission"]["mode"] == out["mode"] and len(tf.header["scenario"]["tasks"]) == 5
+    assert [e["rover"] for e in tf.of("death")] == ["r2"] and len(tf.of("complete")) == 5
     _gone(out)
 
 
