@@ -237,9 +237,14 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
         log.warning("%s: ignoring unknown message %r", self.name, env.message)
 
     def on_bid(self, bid: Bid) -> None:
-        """Record a bid for the open auction (the first copy counts)."""
+        """Record a bid for the open auction (the first copy counts; none from a trader declared dead).
+
+        A rover declared dead by mistake may still bid until it hears so; an
+        award to it would be taken back with the tasks it held when it was
+        declared, and it would hold the task a second time.
+        """
         a = self.auction
-        if a is None or bid.auction != a.auction or self.clock.now > a.closes_at:
+        if a is None or bid.auction != a.auction or self.clock.now > a.closes_at or bid.bidder in self.dead:
             return
         a.bids.setdefault(bid.bidder, bid)
 

@@ -76,3 +76,38 @@ def test_in_a_rovers_auction_every_bidder_prices_every_task_it_can_do(mode: str)
         for bidder, bid in rec.bids.items():  # type: ignore[attr-defined]
             able = {t for t in rec.offered if p.capable[p.rover_index[bidder], p.task_index[t]]}  # type: ignore[attr-defined]
             assert {t for t, _ in bid.prices} == able
+
+
+class _DeclaredDeadByMistake(MarketMonitor):
+    """At the OpTrader's first auction, the OpTrader alone counts ``rover`` dead (it has not heard, and bids on)."""
+
+    def __init__(self, rover: str) -> None:
+        self.rover = rover
+        self.declared = False
+        self.bids_after = 0
+        self.awarded_after: list[str] = []
+
+    def on_auction_open(self, session, record) -> None:  # type: ignore[no-untyped-def]
+        if record.auctioneer == OPTRADER and not self.declared:
+            session.traders[OPTRADER].dead.add(self.rover)
+            self.declared = True
+
+    def on_message(self, session, env) -> None:  # type: ignore[no-untyped-def]
+        bid = env.message
+        if self.declared and env.recipient == OPTRADER and getattr(bid, "bidder", None) == self.rover:
+            self.bids_after += 1
+
+    def on_auction_close(self, session, record) -> None:  # type: ignore[no-untyped-def]
+        if record.auctioneer == OPTRADER and self.declared:
+            self.awarded_after += [a.buyer for a in record.awards if a.buyer == self.rover]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_no_award_goes_to_a_rover_declared_dead_that_still_bids(seed: int) -> None:
+    """A rover declared dead by mistake bids on until it hears so; none of those bids is taken (an award to it
+    would be taken back with what it held when declared, and the task would be held twice)."""
+    mon = _DeclaredDeadByMistake("r2")
+    session = MarketSession(mars(seed, rocks=8, rovers=3), "otnorm", 1, seed, monitor=mon)
+    session.run()
+    assert mon.bids_after > 0  # the scenario happened: the "dead" rover's bids reached the OpTrader
+    assert mon.awarded_after == []
