@@ -73,6 +73,9 @@ def _endpoints(items: Sequence[str], tls: bool, what: str) -> list[str]:
         proto, sep, addr = str(e).partition("/")
         if not sep or proto not in ("tcp", "tls") or not addr:
             raise InputError(f"must be tcp/HOST:PORT (or tls/HOST:PORT), got {e!r}", field=what)
+        host, colon, port = addr.rpartition(":")
+        if not colon or not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+            raise InputError(f"must be tcp/HOST:PORT with a port in 1..65535, got {e!r}", field=what)
         out.append(f"{'tls' if tls else proto}/{addr}")
     return out
 
@@ -129,7 +132,11 @@ def open_session(config: zenoh.Config, timeout: float = 10.0) -> zenoh.Session:
             return zenoh.open(config)
         except zenoh.ZError as exc:
             if time.monotonic() + delay > end:
-                raise ConnectionError(f"cannot open a Zenoh session: {' '.join(str(exc).split())}") from None
+                why = " ".join(str(exc).split()).split(" at /")[0]  # without the Rust source location
+                where = ", ".join(
+                    config.get_json("connect/endpoints") and json.loads(config.get_json("connect/endpoints"))
+                )
+                raise ConnectionError(f"cannot open a Zenoh session{' to ' + where if where else ''}: {why}") from None
             time.sleep(delay)
             delay = min(2 * delay, 0.5)
 

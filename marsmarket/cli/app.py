@@ -129,6 +129,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             except (AttributeError, OSError, ValueError):
                 _silence_stdout()
         return 2
+    except ConnectionError as exc:  # a team's router or OpTrader that cannot be reached (not a defect)
+        say("error", str(exc))
+        return 2
     except (StdoutError, BrokenPipeError) as exc:
         _silence_stdout()
         say("error", f"cannot write standard output: {getattr(exc, 'strerror', None) or exc}")

@@ -131,3 +131,20 @@ def test_bad_endpoints_and_tls_dirs_are_input_errors(tmp_path: Path) -> None:
         session_config("client", connect=["127.0.0.1:7447"])
     with pytest.raises(InputError, match=r"missing ca\.pem"):
         session_config("client", connect=["tcp/127.0.0.1:1"], tls=str(tmp_path))
+
+
+@pytest.mark.parametrize("endpoint", ["tcp/127.0.0.1:0", "tcp/127.0.0.1:99999", "tcp/127.0.0.1:port", "tcp/:7447"])
+def test_an_endpoint_without_a_valid_port_is_bad_input(endpoint: str) -> None:
+    """An endpoint's port must be 1..65535 (and a host given), refused before any session is opened."""
+    with pytest.raises(InputError, match=r"port in 1\.\.65535"):
+        session_config("client", connect=[endpoint])
+
+
+def test_nobody_listening_is_one_readable_connection_error() -> None:
+    """A client whose router is not up gives up after its timeout with one line naming the endpoint, without
+    Zenoh's source location."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    with pytest.raises(ConnectionError) as info:
+        open_session(session_config("client", connect=[endpoint]), timeout=0.3)
+    text = str(info.value)
+    assert text.startswith(f"cannot open a Zenoh session to {endpoint}: ") and "\n" not in text and ".rs" not in text
