@@ -118,7 +118,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if sys.stdout is not None:
             sys.stdout.flush()
         return status
-    except InputError as exc:
+    except (InputError, ConnectionError) as exc:  # bad input, or a team's router nobody answers for
         say("error", str(exc))
         if isinstance(exc, UsageError):
             say("usage", _usage(parser, argv).removeprefix("usage: "))
@@ -128,9 +128,6 @@ def main(argv: Sequence[str] | None = None) -> int:
                 sys.stdout.flush()
             except (AttributeError, OSError, ValueError):
                 _silence_stdout()
-        return 2
-    except ConnectionError as exc:  # a team's router or OpTrader that cannot be reached (not a defect)
-        say("error", str(exc))
         return 2
     except (StdoutError, BrokenPipeError) as exc:
         _silence_stdout()
