@@ -203,11 +203,16 @@ class _RouteScheduler:
         self._reoptimise([task])
         self._changed()
 
-    def remove(self, task: int) -> None:
+    def _splice(self, task: int) -> int:
+        """Take ``task`` out of the route (its neighbours joined); where it was."""
         pos = self._route.index(task)
         del self._route[pos]
         self._held.discard(task)
         self._blocked[task] = False
+        return pos
+
+    def remove(self, task: int) -> None:
+        pos = self._splice(task)
         # the splice joined the removed task's neighbours
         self._reoptimise(self._route[max(0, pos - 1) : pos + 1])
         self._changed()
@@ -294,10 +299,7 @@ class _RouteScheduler:
         self._changed()
 
     def release(self, task: int) -> None:
-        pos = self._route.index(task)
-        del self._route[pos]
-        self._held.discard(task)
-        self._blocked[task] = False
+        self._splice(task)
         self._changed()
 
     def relocate(self, x: float, y: float) -> None:
