@@ -1,0 +1,90 @@
+"""Tests of a rover's trader (marsmarket.market.robotrader): what it bids, when it opens, what it takes."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from marsmarket.market import MarketConfig, MarketSession
+from marsmarket.market.messages import Award, AwardAck, Bid, CallForBids
+from marsmarket.scenarios import mars
+
+ASYNC = MarketConfig(sync="async")
+
+
+def _sent(trader: object) -> list[object]:
+    """Capture what ``trader`` sends instead of putting it on the bus."""
+    out: list[object] = []
+    trader.send = lambda to, msg: out.append(msg)  # type: ignore[attr-defined]
+    return out
+
+
+def test_at_mapa_2_bidders_also_bid_on_pairs_of_the_offered_tasks() -> None:
+    """Invited to bundles of two (combinatorial clearing at MAPA 2), rovers bid on pairs, never on more."""
+    cfg = MarketConfig(clearing="combinatorial", contracts="bundle")
+    s = MarketSession(mars(0, rocks=12, rovers=3), "otnorm", 2, config=cfg, keep_records=True)
+    assert s.run().quiescent
+    sizes = {len(ts) for r in s.records if r.auctioneer == s.op.name for b in r.bids.values() for ts, _ in b.bundles}
+    assert sizes == {2}
+
+
+def test_a_copy_of_a_call_is_answered_like_the_first() -> None:
+    """In the asynchronous market a bidder answers a copy of the call it bids in with the same bid (its
+    first bid may have been lost)."""
+    s = MarketSession(mars(0, rocks=6, rovers=3), "otnorm", 1, config=ASYNC)
+    r = s.robots[0]
+    sent = _sent(r)
+    call = CallForBids(1, "r2", ("rock-01", "rock-02"), s.sim.now + 8.0)
+    r.on_call(call)
+    r.on_call(call)
+    assert len(sent) == 2 and all(isinstance(b, Bid) for b in sent) and sent[0] == sent[1]
+
+
+def test_a_rover_bids_in_one_external_auction_at_a_time() -> None:
+    """Asynchronous: while a rover bids in one rover's auction it does not bid in another's; once that
+    auction is over (and its grace), it does."""
+    s = MarketSession(mars(0, rocks=6, rovers=3), "otnorm", 1, config=ASYNC)
+    r = s.robots[0]
+    sent = _sent(r)
+    first = CallForBids(1, "r2", ("rock-01",), 8.0)
+    r.on_call(first)
+    r.on_call(CallForBids(1, "r3", ("rock-02",), 8.0))
+    assert [b.auction for b in sent if isinstance(b, Bid)] == [1] and r.bidding_in == first
+    s.sim.run_until(8.0 + 4.0 * s.config.latency + 1e-3)
+    later = CallForBids(2, "r3", ("rock-02",), s.sim.now + 8.0)
+    r.on_call(later)
+    assert len(sent) == 2 and r.bidding_in == later
+
+
+def test_rovers_held_back_by_an_external_auction_open_theirs_after_it_at_different_moments() -> None:
+    """Two rovers that want to auction while bidding in a third's auction open their own (by their own
+    timers, hearing nothing) once it is over, each a different random part of half an auction later."""
+    s = MarketSession(
+        mars(0, rocks=6, rovers=3), "otnorm", 1, config=ASYNC, keep_records=True,
+        initial={"r1": ["rock-01", "rock-02"], "r2": ["rock-03"]},
+    )  # fmt: skip
+    call = CallForBids(1, "r3", ("rock-04",), 8.0)
+    end = call.closes_at + 4.0 * s.config.latency  # the grace after an external auction
+    held = s.robots[:2]
+    for r in held:
+        s.bus.set_radio(r.name, False)
+        r.wants, r.bidding_in = True, call
+        r.async_step()
+        assert r.auction is None
+    s.sim.run_until(end + s.config.auction_seconds)
+    opened = [r.auction.opened_at if r.auction else None for r in held]
+    assert all(t is not None and end < t <= end + 0.5 * s.config.auction_seconds for t in opened), opened
+    assert opened[0] != opened[1]
+
+
+def test_a_buyer_tolerates_rounding_relative_to_the_price() -> None:
+    """An award at the buyer's cost + epsilon, short of it by a rounding error (a part in 1e9 of the
+    price), is taken, not refused."""
+    s = MarketSession(mars(1, rocks=6, rovers=2), "otnorm", 1)
+    r = s.robots[0]
+    sent = _sent(r)
+    task = s.problem.tasks[0].id
+    cost = float(r.scheduler.add_costs(np.array([s.problem.task_index[task]]))[0])
+    exact = cost + r.epsilon
+    assert exact > 10.0  # a tolerance of 1e-9 absolute would refuse it
+    r.on_award(Award("<optrader>#1", 1, s.op.name, r.name, task, exact * (1 - 3e-10)))
+    assert isinstance(sent[-1], AwardAck) and task in r.holdings()
