@@ -226,3 +226,25 @@ def test_delays_far_above_the_ack_timeout_still_reach_quiescence(mode: str) -> N
     cfg = MarketConfig(scheduler=SchedulerSpec("insertion"), max_rounds=200)
     res = MarketSession(p, mode, 1, 0, faults=Faults(loss=0.3, delay=12.0, seed=1), config=cfg).run()
     assert res.quiescent and not res.pending and _all_once(p, res)
+
+
+def test_a_session_given_only_a_problem_runs_otnorm_at_mapa_1_seed_0_and_keeps_no_records() -> None:
+    """The defaults are the paper's first setting (the same result as OTnorm, MAPA 1, seed 0 said
+    explicitly), and no auction record is kept unless asked."""
+    p = mars(0, rocks=10, rovers=3)
+    s = MarketSession(p)
+    res = s.run().to_json()
+    explicit = MarketSession(p, "otnorm", 1, seed=0).run().to_json()
+    res.pop("wall_time"), explicit.pop("wall_time")
+    assert res == explicit and res["auctions"] > 0 and s.records == []
+
+
+def test_a_session_not_yet_started_reports_that_nothing_happened() -> None:
+    """Before the market opens: nothing announced, no auction, turn or round, not quiescent, and the
+    OpTrader holds every task."""
+    p = mars(0, rocks=5, rovers=2)
+    s = MarketSession(p)
+    res = s.result()
+    assert s.announced is None and not s.done
+    assert (res.auctions, res.turns, res.rounds, res.quiescent) == (0, 0, 0, False)
+    assert sorted(s.op.holdings()) == sorted(p.task_index)
