@@ -51,3 +51,43 @@ def test_stable_state_taken_mid_run_is_recovered_whole() -> None:
         if not more:
             break
     assert {"outbox", "holding", "outgoing", "parked", "announce", "entries"} <= seen
+
+
+def test_a_recovered_award_is_resent_as_often_as_one_that_never_crashed() -> None:
+    """Counting the send before the crash, an award journaled and recovered in a new process is sent to a
+    buyer that is down as many times before its seller calls it stalled as an award whose seller never
+    crashed."""
+    from marsmarket.bus.sim import Envelope
+    from marsmarket.market import MarketMonitor
+    from marsmarket.market.messages import Award
+
+    class Drops(MarketMonitor):
+        def __init__(self) -> None:
+            self.awards = 0
+
+        def on_drop(self, session: MarketSession, env: Envelope, reason: str) -> None:  # type: ignore[override]
+            self.awards += isinstance(env.message, Award)
+
+    problem = mars(3, rocks=4, rovers=2)
+
+    def session() -> tuple[MarketSession, Drops]:
+        mon = Drops()
+        s = MarketSession(problem, seed=3, monitor=mon)
+        s.bus.set_down("r1")
+        return s, mon
+
+    def sends_until_stalled(s: MarketSession, mon: Drops) -> int:
+        while not s.op.stalled() and s.sim.step():
+            pass
+        assert s.op.stalled()
+        return mon.awards
+
+    plain, mon = session()
+    plain.op.send_award(None, "r1", "rock-01", 50.0)
+    never_crashed = sends_until_stalled(plain, mon)
+    crashed, _ = session()
+    crashed.op.send_award(None, "r1", "rock-01", 50.0)  # sent once, then the process is killed
+    twin, mon = session()
+    twin.op.recover(crashed.op.stable())
+    twin.op.restart()
+    assert 1 + sends_until_stalled(twin, mon) == never_crashed > 2
