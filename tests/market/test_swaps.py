@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import example, given
+from hypothesis import strategies as st
 
 from marsmarket.bus.sim import Faults
 from marsmarket.market import MarketConfig, MarketSession
-from marsmarket.market.messages import Award, AwardAck, AwardReject, CallForBids
-from marsmarket.market.swaps import SWAP_OFFERS, swap_offers
+from marsmarket.market.messages import Award, AwardAck, AwardReject, Bid, CallForBids
+from marsmarket.market.swaps import SWAP_OFFERS, best_swap, swap_offers
 from marsmarket.scenarios import mars
 from marsmarket.scheduling import scheduler as sched
 from verify.invariants import MarketInvariants
@@ -186,3 +188,64 @@ def test_a_refused_swap_gives_the_proposer_its_task_back_and_unlocks_it() -> Non
     a.receive(Envelope(0, "r2", a.name, AwardReject(proposal.award, "r2", a.name, "rock-01"), 0.0, 0.0))
     assert sorted(a.holdings()) == ["rock-01", "rock-02"] and not a.outbox and s.ledger.balanced()
     assert not a.locked() and sorted(a.sell_now()) == ["rock-01", "rock-02"]
+
+
+def _interleaved() -> MarketSession:
+    """Two rovers holding every other rock of a 12-rock field (many exchanges gain, some by little)."""
+    p = mars(0, rocks=12, rovers=2)
+    ids = [t.id for t in p.tasks]
+    return MarketSession(p, "otnorm", 1, config=SWAP, initial={"r1": ids[::2], "r2": ids[1::2]})
+
+
+@pytest.mark.parametrize("epsilon", [0.01, 1.0, 5.0, 40.0])
+def test_every_swap_offer_is_estimated_to_gain_more_than_epsilon(epsilon: float) -> None:
+    """Each offer's exchange, both sides priced on the routes as the call announced them, lowers the two
+    routes' cost by more than epsilon: ``d_A + d_B + epsilon < 0``."""
+    s = _interleaved()
+    a, b = s.robots
+    p = s.problem
+    ka, kb, index = p.rover_index[a.name], p.rover_index[b.name], p.task_index
+    route_a = [index[t] for t in a.holdings()]
+    offers = swap_offers(p, b.scheduler, CallForBids(1, a.name, a.holdings(), 1e9, swaps=True), epsilon, limit=1000)
+    assert offers
+    for task, give, _ in offers:
+        d_a = brute_exchange_cost(p, ka, route_a, index[task], index[give])
+        d_b = brute_exchange_cost(p, kb, b.scheduler.route, index[give], index[task])
+        assert d_a + d_b + epsilon < 1e-9
+
+
+def test_a_call_that_lists_a_task_twice_gets_no_swap_offers() -> None:
+    """A call whose announced route names a task twice is no route: no exchange is priced on it."""
+    s = _interleaved()
+    a, b = s.robots
+    route = a.holdings()
+    assert swap_offers(s.problem, b.scheduler, CallForBids(1, a.name, route, 1e9, swaps=True), 50.0)
+    twice = (*route, route[0])
+    assert swap_offers(s.problem, b.scheduler, CallForBids(1, a.name, twice, 1e9, swaps=True), 50.0) == ()
+
+
+half = st.integers(-8, 8).map(lambda v: v / 2)  # small prices: profits of 0.5 and 1 are common
+swap_entry = st.tuples(st.sampled_from("abc"), st.sampled_from("xyz"), half)
+
+
+@given(
+    st.dictionaries(st.sampled_from(["r1", "r2", "r3"]), st.lists(swap_entry, max_size=4)),
+    st.dictionaries(st.tuples(st.sampled_from("abc"), st.sampled_from("xyz")), half),
+    st.sets(st.sampled_from("abc")),
+)
+@example({"r1": [("a", "x", 1.0)]}, {("a", "x"): -1.5}, {"a"})  # a profit of half a second still sells
+def test_best_swap_is_the_most_profitable_offer_on_a_held_task(raw: dict, side: dict, held: set) -> None:  # type: ignore[type-arg]
+    """best_swap picks the largest profit -(price + d_A) > 0 over offers on held tasks with a known side
+    (ties: task, give, bidder); none when no offer gains (brute force agrees)."""
+    bids = {b: Bid(1, b, (), swaps=tuple(v)) for b, v in raw.items()}
+    best = best_swap(bids, held, side)
+    gains = [
+        (-(price + side[task, give]), task, give, b, price)
+        for b, v in raw.items() for task, give, price in v if task in held and (task, give) in side
+    ]  # fmt: skip
+    gains = [g for g in gains if g[0] > 0]
+    if not gains:
+        assert best is None
+        return
+    top = min(gains, key=lambda g: (-g[0], g[1], g[2], g[3]))
+    assert best == (top[3], top[1], top[2], top[4], top[0])
