@@ -4,8 +4,12 @@ from __future__ import annotations
 
 from itertools import pairwise
 
-from marsmarket.market import MarketSession
+from marsmarket.bus.base import Envelope
+from marsmarket.market import MarketConfig, MarketSession
+from marsmarket.market.messages import Award, Probe
 from marsmarket.scenarios import mars
+
+ASYNC = MarketConfig(sync="async")
 
 
 def test_time_before_the_market_opens_is_no_sign_of_a_lost_token() -> None:
@@ -18,3 +22,98 @@ def test_time_before_the_market_opens_is_no_sign_of_a_lost_token() -> None:
     assert res.quiescent and len(spans) > 1
     assert all(b[0] >= a[1] for a, b in pairwise(spans)), spans
     assert s.announced is not None and s.announced.epoch == 0  # never regenerated
+
+
+def _probe(s: MarketSession, recipient: str, **fields: object) -> Probe:
+    return Probe(0, s.op.name, 5, s.op.name, recipient, **fields)  # type: ignore[arg-type]
+
+
+def _deliver(s: MarketSession, recipient: str, message: object) -> None:
+    s.traders[recipient].receive(Envelope(0, s.op.name, recipient, message, s.sim.now, s.sim.now))
+
+
+def test_a_rover_told_by_the_probe_that_the_market_moved_auctions_its_tasks_again() -> None:
+    """Asynchronous: the probe reports one ownership change elsewhere (the market's first); a rover holding
+    tasks that had no wish to auction re-offers them (by its own timers, hearing nothing else)."""
+    s = MarketSession(mars(0, rocks=6, rovers=3), "otnorm", 1, config=ASYNC, initial={"r1": ["rock-01", "rock-02"]})
+    r = s.robots[0]
+    s.bus.set_radio(r.name, False)
+    r.wants = False
+    _deliver(s, r.name, _probe(s, r.name, changes=1))
+    s.sim.run_until(s.config.auction_seconds)
+    assert r.auction is not None and sorted(r.auction.offered) == ["rock-01", "rock-02"]
+
+
+def test_a_holder_that_took_an_award_since_the_probe_last_left_passes_it_on_as_not_quiet() -> None:
+    """Asynchronous NRTA (rovers never auction): a rover passive since the probe's last visit passes it one
+    quieter; one that bought a task since then passes it with the quiet count reset (and its change counted), so that no quiescence
+    is declared over a change the round did not see."""
+    s = MarketSession(mars(0, rocks=6, rovers=3), "nrta", 1, config=ASYNC)
+    r = s.robots[0]
+    sent: list[object] = []
+    r.send = lambda to, msg: sent.append(msg)  # type: ignore[method-assign]
+    _deliver(s, r.name, _probe(s, r.name, quiet=2))
+    assert [(m.quiet, m.changes) for m in sent if isinstance(m, Probe)] == [(3, 0)]  # it changed nothing
+    r.on_award(Award("<optrader>#1", 1, s.op.name, r.name, "rock-01", 1e6))
+    s.sim.run_until(s.sim.now + 1e-3)
+    sent.clear()
+    _deliver(s, r.name, Probe(0, s.op.name, 9, s.op.name, r.name, quiet=2))
+    assert "rock-01" in r.holdings() and [(m.quiet, m.changes) for m in sent if isinstance(m, Probe)] == [(0, 1)]
+
+
+def test_a_probe_back_with_only_the_holders_own_changes_is_no_news_to_it() -> None:
+    """Asynchronous: a rover bought a task, passed the probe (counting that change) and auctioned; when the
+    probe comes back having seen no change elsewhere, the rover does not auction again."""
+    s = MarketSession(mars(0, rocks=6, rovers=3), "otnorm", 1, config=ASYNC, initial={"r1": ["rock-02"]})
+    r = s.robots[0]
+    s.bus.set_radio(r.name, False)
+    r.on_award(Award("<optrader>#1", 1, s.op.name, r.name, "rock-01", 1e6))
+    _deliver(s, r.name, _probe(s, r.name))
+    s.sim.run_until(3 * s.config.auction_seconds)
+    assert r.auctions == 1 and r.auction is None and not r.wants
+    _deliver(s, r.name, Probe(0, s.op.name, 9, s.op.name, r.name, changes=1))
+    s.sim.run_until(6 * s.config.auction_seconds)
+    assert r.auctions == 1 and r.auction is None
+
+
+def test_rounds_count_the_tokens_visits_to_the_head_also_while_a_rover_is_skipped() -> None:
+    """Round robin with one rover down (skipped on every pass): ``rounds`` still counts the token's
+    arrivals at the ring's first trader (the OpTrader), not the skips."""
+    from marsmarket.market import MarketMonitor
+    from marsmarket.market.messages import YourTurn
+
+    class Heads(MarketMonitor):
+        def __init__(self) -> None:
+            self.keys: set[tuple[int, str, int]] = set()
+
+        def on_message(self, session: MarketSession, env: Envelope) -> None:  # type: ignore[override]
+            m = env.message
+            if isinstance(m, YourTurn) and m.recipient == session.op.name:
+                self.keys.add((m.epoch, m.origin, m.seq))
+
+    mon = Heads()
+    s = MarketSession(mars(1, rocks=6, rovers=3), "otnorm", 1, seed=1, monitor=mon)
+    s.kill("r2")
+    s.start()
+    s.sim.run_until(1000.0)
+    assert len(mon.keys) > 3 and s.rounds == len(mon.keys)
+
+
+def test_traders_restarted_before_the_token_is_lost_still_regenerate_it() -> None:
+    """Round robin: every trader but the token's holder crashes and restarts; then the holder crashes for
+    good. The restarted traders' watchdogs regenerate the token in a new epoch and the market ends (blocked:
+    the lost holder keeps its tasks)."""
+    s = MarketSession(mars(4, rocks=12, rovers=3), "otnorm", 1, seed=4)
+    holder = None
+    while holder is None and s.step():
+        holder = next((r for r in s.robots if r.holding is not None and r.holdings()), None)
+    assert holder is not None
+    others = [n for n in s.traders if n != holder.name]
+    for name in others:
+        s.kill(name)
+    for name in others:
+        s.revive(name)
+    s.kill(holder.name)
+    res = s.run()
+    assert s.done and s.announced is not None and s.announced.epoch >= 1 and s.announced.blocked
+    assert not res.quiescent
