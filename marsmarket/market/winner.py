@@ -111,9 +111,10 @@ def winner_determination(candidates: Sequence[BundleChoice], mapa: int) -> list[
     levels = [sorted(g, key=lambda i: (-sizes[i], prices[i], i)) for g in by_bidder.values()]
     n = len(levels)
     inf = float("inf")
-    # each bidder's options of each size, cheapest first (for the bounds)
+    # each bidder's options of each size, cheapest first (for the bounds; every size up to the largest bid)
     by_size = [
-        [sorted((i for i in g if sizes[i] == z), key=lambda i: (prices[i], i)) for z in range(1, 4)] for g in levels
+        [sorted((i for i in g if sizes[i] == z), key=lambda i: (prices[i], i)) for z in range(1, max(sizes) + 1)]
+        for g in levels
     ]
     static = _least(by_size, mapa, lambda i: True, prices, 0, n)
     best: list[tuple[int, ...]] = [()]

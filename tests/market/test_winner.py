@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from itertools import product
 
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from marsmarket.market.clearing import clear_optrader
@@ -77,3 +77,28 @@ def test_branch_and_bound_is_exact_with_many_bidders_and_negative_prices(cands: 
     assert len(tasks) <= mapa and len(set(tasks)) == len(tasks) and len({b for b, _, _ in won}) == len(won)
     count, price = _brute(cands, mapa)
     assert len(tasks) == count and abs(sum(p for _, _, p in won) - price) < 1e-6
+
+
+big = st.tuples(
+    st.sampled_from(["r1", "r2", "r3"]),
+    st.lists(st.sampled_from("abcdefg"), min_size=1, max_size=5, unique=True).map(tuple),
+    st.integers(-5, 30).map(float),
+)
+
+
+@given(st.lists(big, max_size=7), st.integers(1, 7))
+@example([("r2", ("a", "b", "c", "d"), 9.0)], 5)  # one bid of four tasks: it wins
+def test_winner_determination_is_exact_with_bundles_of_more_than_three_tasks(cands: list, mapa: int) -> None:  # type: ignore[type-arg]
+    """Bids of up to five tasks at MAPA up to 7 (the function's contract allows any bundle of at most MAPA
+    tasks): brute force still agrees."""
+    won = winner_determination(cands, mapa)
+    tasks = [t for _, ts, _ in won for t in ts]
+    count, price = _brute(cands, mapa)
+    assert len(tasks) == count and abs(sum(p for _, _, p in won) - price) < 1e-6
+
+
+def test_a_bid_on_no_task_never_wins() -> None:
+    """A bundle of no task (even at a negative price, which would lower the total) is no candidate."""
+    bids = {"r1": Bid(1, "r1", (("a", 5.0),), (((), -50.0),)), "r2": Bid(1, "r2", (("b", 1.0),))}
+    assert clear_combinatorial(bids, ("a", "b"), 2, {"a": 0, "b": 1}) == [("r1", ("a",), 5.0), ("r2", ("b",), 1.0)]
+    assert winner_determination([("r1", (), -50.0)], 2) == []
