@@ -46,8 +46,8 @@ def test_a_rover_told_by_the_probe_that_the_market_moved_auctions_its_tasks_agai
 
 def test_a_holder_that_took_an_award_since_the_probe_last_left_passes_it_on_as_not_quiet() -> None:
     """Asynchronous NRTA (rovers never auction): a rover passive since the probe's last visit passes it one
-    quieter; one that bought a task since then passes it with the quiet count reset (and its change counted), so that no quiescence
-    is declared over a change the round did not see."""
+    quieter; one that bought a task since then passes it with the quiet count reset (and its change
+    counted), so that no quiescence is declared over a change the round did not see."""
     s = MarketSession(mars(0, rocks=6, rovers=3), "nrta", 1, config=ASYNC)
     r = s.robots[0]
     sent: list[object] = []

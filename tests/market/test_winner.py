@@ -100,5 +100,23 @@ def test_winner_determination_is_exact_with_bundles_of_more_than_three_tasks(can
 def test_a_bid_on_no_task_never_wins() -> None:
     """A bundle of no task (even at a negative price, which would lower the total) is no candidate."""
     bids = {"r1": Bid(1, "r1", (("a", 5.0),), (((), -50.0),)), "r2": Bid(1, "r2", (("b", 1.0),))}
-    assert clear_combinatorial(bids, ("a", "b"), 2, {"a": 0, "b": 1}) == [("r1", ("a",), 5.0), ("r2", ("b",), 1.0)]
+    index = {"a": 0, "b": 1}
+    assert clear_combinatorial(bids, ("a", "b"), 2, index) == [("r1", ("a",), 5.0), ("r2", ("b",), 1.0)]
+    assert clear_combinatorial(bids, ("a", "b"), 1, index) == [("r2", ("b",), 1.0)]
     assert winner_determination([("r1", (), -50.0)], 2) == []
+
+
+single = st.tuples(
+    st.sampled_from(["r1", "r2", "r3", "r4"]),
+    st.sampled_from("abcd").map(lambda t: (t,)),
+    st.integers(-30, 30).map(float),
+)
+
+
+@given(st.lists(single, max_size=8), st.integers(1, 3))
+@example([("r3", ("b",), -20.0), ("r2", ("d",), -21.0)], 1)  # the lower of two prices below zero wins
+def test_single_bids_below_zero_are_cleared_exactly(cands: list, mapa: int) -> None:  # type: ignore[type-arg]
+    """Single-task bids, some priced below zero (WHISTLING pricing), at MAPA 1-3: brute force agrees."""
+    won = winner_determination(cands, mapa)
+    count, price = _brute(cands, mapa)
+    assert len(won) == count and abs(sum(p for _, _, p in won) - price) < 1e-6
