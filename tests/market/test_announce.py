@@ -91,3 +91,27 @@ def test_an_announcement_reaching_a_trader_with_new_business_wakes_the_market() 
             break
     assert s.quiescent and s.announced is not None and s.announced.epoch == q.epoch + 1
     assert not s.op.holdings() and sorted(t for r in s.robots for t in r.holdings()) == sorted(s.problem.task_index)
+
+
+def test_a_parked_trader_moves_to_a_newer_announcement_and_ignores_older_ones_and_copies() -> None:
+    """A trader parked on one announcement acknowledges every copy; a newer announcement (a later epoch)
+    replaces it, an older one or a copy of the current one changes nothing (no second parking)."""
+    from dataclasses import replace
+
+    from marsmarket.bus.base import Envelope
+    from marsmarket.market.messages import QuiescentAck
+
+    s = _quiescent()
+    q = s.announced
+    assert q is not None
+    t = next(x for x in s.traders.values() if x.name != q.detector)
+    parks: list[object] = []
+    real = t.observer.on_parked
+    t.observer.on_parked = lambda trader, a: (parks.append(a), real(trader, a))  # type: ignore[method-assign]
+    sent: list[object] = []
+    t.send = lambda to, msg: sent.append(msg)  # type: ignore[method-assign]
+    newer = replace(q, epoch=q.epoch + 1)
+    for a in (q, newer, newer, q):
+        t.receive(Envelope(0, q.detector, t.name, a, s.sim.now, s.sim.now))
+    assert t.parked == newer and parks == [newer]
+    assert len(sent) == 4 and all(isinstance(m, QuiescentAck) for m in sent)

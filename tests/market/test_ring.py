@@ -33,3 +33,24 @@ def test_a_silent_peer_is_skipped_after_its_tries_then_tried_once_per_pass() -> 
     per_token = [mon.copies[k] for k in sorted(mon.copies)]
     assert len(per_token) > 3
     assert per_token[0] == s.config.token_tries and set(per_token[1:]) == {1}
+
+
+def test_the_watchdog_regenerates_the_token_just_after_its_silence_limit() -> None:
+    """The holder crashes with the token: the first trader to regenerate it does so as soon as it has seen
+    no sign of the token for regenerate_after() seconds (not up to an auction's time later)."""
+    s = MarketSession(mars(4, rocks=12, rovers=3), "otnorm", 1, seed=4)
+    holder = None
+    while holder is None and s.step():
+        holder = next((r for r in s.robots if r.holding is not None and r.holdings()), None)
+    assert holder is not None
+    s.kill(holder.name)
+    epoch = max(t.seen[0] for t in s.traders.values() if t.seen is not None)
+    signs = {n: t.last_sign for n, t in s.traders.items()}
+    while s.sim.step():
+        new = [t for t in s.traders.values() if t.alive and t.seen is not None and t.seen[0] > epoch]
+        if new:
+            break
+        signs = {n: t.last_sign for n, t in s.traders.items()}
+    (first,) = new
+    late = s.sim.now - (signs[first.name] + first.regenerate_after())
+    assert first.seen is not None and first.seen[1] == first.name and 0 < late < 1e-3
