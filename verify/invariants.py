@@ -59,6 +59,7 @@ from marsmarket.market.robotrader import RoboTrader
 from marsmarket.market.turns import OPTRADER, Sync
 from marsmarket.problem import Problem
 from verify.bundle_checks import bundle_bid_violations, bundle_move_violations
+from verify.pair_checks import pair_bid_violations, pair_take_violations
 from verify.plans import check_plan
 from verify.pricing_checks import commitment_violations, searched, searched_bid_violations
 from verify.quiescence import QuiescenceBound, quiescence_bound
@@ -275,6 +276,10 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
             call, routes = self._calls[(env_recipient, bid.auction, bid.bidder)]
             self.stats["bundle_bids"] += len(bid.bundles)
             self._extend(bundle_bid_violations(p, call, bid, routes, eps, searched(session)))
+        if bid.pairs:
+            call, routes = self._calls[(env_recipient, bid.auction, bid.bidder)]
+            self.stats["pair_proposals"] += len(bid.pairs)
+            self._extend(pair_bid_violations(p, call, bid, routes, eps))
         if bid.swaps:
             call, routes = self._calls[(env_recipient, bid.auction, bid.bidder)]
             self.stats["swap_offers"] += len(bid.swaps)
@@ -314,10 +319,14 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
             self._extend(commitment_violations(session.problem, buyer, award, before, after, session.config.epsilon))
             self.stats["bundle_takes"] += bool(award.bundle)
             trade = self._awards.get(award.answers, award)  # a return award is part of its swap
-            if award.exchange:  # a swap: its return award must be out now, with the task given back
+            if award.route or award.exchange:  # a pair or swap: its return award must be out now
                 back = next((a for a in buyer.outbox.values() if a.answers == award.award), None)
-                self._extend(swap_take_violations(session.problem, award, before, after, back))
-                self.stats["swap_takes"] += 1
+                if award.route:
+                    self._extend(pair_take_violations(session.problem, award, before, after, back))
+                    self.stats["pair_takes"] += 1
+                else:
+                    self._extend(swap_take_violations(session.problem, award, before, after, back))
+                    self.stats["swap_takes"] += 1
                 if back is not None:
                     self._awards[back.award] = back
             self.stats["swap_returns"] += bool(award.answers)
@@ -367,8 +376,9 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
             else:
                 bid = record.bids.get(a.buyer)
                 bid_price = None if bid is None else (
-                    dict(bid.bundles).get(a.tasks) if a.bundle
-                    else {(t, u): q for t, u, q in bid.swaps}.get((a.task, a.exchange)) if a.exchange
+                    {r[1]: r[2] for r in bid.pairs}.get(a.route) if a.route
+                    else dict(bid.bundles).get(a.tasks) if a.bundle
+                    else {(t, u): q for t, u, q in bid.swaps}.get((a.task, a.exchange[0])) if a.exchange
                     else dict(bid.prices).get(a.task)
                 )  # fmt: skip
                 if bid_price != a.price:

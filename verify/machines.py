@@ -94,12 +94,14 @@ class OwnershipModel(MarketInvariants):
             if msg.award not in getattr(buyer, "rejected_awards", ()):
                 for t in msg.tasks:  # all of a bundle, at once
                     self.owner[t] = msg.buyer
-                if msg.exchange:  # a swap: the task given back is in flight in the buyer's return award
+                if msg.exchange:  # a swap or pair: what is given back is in flight in the buyer's return award
                     back = [a for a in getattr(buyer, "outbox", {}).values() if a.answers == msg.award]
                     assert len(back) == 1, f"swap {msg.award} taken with {len(back)} return awards"
-                    assert self.owner.get(msg.exchange) == msg.buyer, f"swap {msg.award} of a task not the buyer's"
+                    assert back[0].tasks == msg.exchange, f"swap {msg.award} returns {back[0].tasks}"
+                    for u in msg.exchange:
+                        assert self.owner.get(u) == msg.buyer, f"swap {msg.award} of a task not the buyer's"
+                        self.owner[u] = f"award {back[0].award}"
                     self.moves[back[0].award] = back[0].tasks
-                    self.owner[msg.exchange] = f"award {back[0].award}"
             # a refused award stays in flight until the refusal reaches the seller
         elif isinstance(msg, AwardReject) and msg.award not in self.returned:
             tasks = self.moves.get(msg.award, (msg.task,))

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 from marsmarket.market.messages import Award, CallForBids
 from marsmarket.market.protocol import AuctionRecord
 from verify.bundle_checks import brute_bundle_cost
+from verify.pair_checks import pair_sale_violations
 from verify.pricing_checks import reserve_violations, searched
 from verify.swap_checks import brute_exchange_cost, swap_sale_violations
 from verify.violations import Violation
@@ -67,10 +68,18 @@ class RobotClearingChecks:
             self.stats["bundle_trades"] += bool(a.bundle)
             js = [p.task_index[t] for t in a.tasks]
             after = tuple(session.traders[seller].scheduler.route)  # type: ignore[attr-defined]
+            if a.route:  # a pair contract: the seller's side recomputed, the buyer's as it proposed it
+                self.stats["pair_trades"] += 1
+                eps = session.config.epsilon
+                self._extend(pair_sale_violations(p, a, rec.bids.get(a.buyer), before, after, eps))
+                self._trade_part(
+                    session, a, self._travel(session, seller, after) - self._travel(session, seller, before)
+                )
+                continue
             if a.exchange:  # a swap: the seller's side recomputed, the buyer's as it quoted it
                 self.stats["swap_trades"] += 1
                 kb, routes = p.rover_index[a.buyer], self._calls.get((seller, rec.auction, a.buyer), (None, []))[1]
-                u = p.task_index.get(a.exchange, -1)
+                u = p.task_index.get(a.exchange[0], -1)
                 quoted = [brute_exchange_cost(p, kb, r, u, js[0]) for r in routes]
                 self._extend(swap_sale_violations(p, a, before, after, quoted, session.config.epsilon))
                 self._trade_part(

@@ -85,7 +85,7 @@ def swap_sale_violations(
     had when called), lowers the two routes' estimated cost by more than epsilon; the price is that quote + epsilon.
     """
     k, index = problem.rover_index[award.seller], problem.task_index
-    t, u = index[award.task], index.get(award.exchange, -1)
+    t, u = index[award.task], index.get(award.exchange[0], -1)
     if t not in before or u < 0 or u in before or award.bundle:
         return [Violation("swap", f"swap {award.award}: {award.seller!r} sold {award.task!r} for "
                           f"{award.exchange!r} holding {sorted(before)}", award.task, award.seller)]  # fmt: skip
@@ -115,7 +115,7 @@ def swap_take_violations(
     """The buyer took a swap proposal: in that one step it gave exactly the named task back (out of its route, into
     a mandatory return award to the seller at price 0 answering the proposal) and took the task sold."""
     index = problem.task_index
-    t, u = index[award.task], index.get(award.exchange, -1)
+    t, u = index[award.task], index.get(award.exchange[0], -1)
     expect = sorted([*(x for x in before if x != u), t])
     out = []
     if u not in before or sorted(after) != expect:
@@ -123,9 +123,9 @@ def swap_take_violations(
                              f"{sorted(after)}", award.task, award.buyer))  # fmt: skip
     good = returned is not None and (
         (returned.seller, returned.buyer, returned.task, returned.price, returned.mandatory, returned.bundle)
-        == (award.buyer, award.seller, award.exchange, 0.0, True, ())
+        == (award.buyer, award.seller, award.exchange[0], 0.0, True, ())
     )
     if not good:
         out.append(Violation("swap_split", f"swap {award.award}: taken without its return award ({returned})",
-                             award.exchange, award.buyer))  # fmt: skip
+                             award.exchange[0], award.buyer))  # fmt: skip
     return out

@@ -14,6 +14,7 @@ from collections.abc import Callable, Iterator, Sequence
 from typing import Any, NoReturn
 
 from marsmarket.errors import InputError
+from marsmarket.market.modes import CONTRACTS
 from marsmarket.problem import Problem
 from marsmarket.validate import parse_integer, parse_number
 
@@ -301,10 +302,10 @@ def add_market_options(p: argparse.ArgumentParser, mode: bool = True) -> None:
     )
     p.add_argument(
         "--contracts",
-        choices=["single", "bundle", "swap", "all"],
+        choices=list(CONTRACTS),
         default="single",
         help="RoboTrader contracts: single tasks (the paper's), also bundles of two adjacent tasks, also swaps "
-        "of one task each between two rovers, or all (bundles and swaps)",
+        "of one task each between two rovers, also pair contracts (two rovers re-split their routes), or all",
     )
     p.add_argument(
         "--pricing",

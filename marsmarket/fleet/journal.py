@@ -24,7 +24,7 @@ from marsmarket.output import write_output
 
 __all__ = ["Journal", "Record"]
 
-_VERSION = 2
+_VERSION = 3  # 3: a RoboTrader's awaiting contracts carry the pair contracts' routes
 
 
 @dataclass(frozen=True)

@@ -54,7 +54,9 @@ class CallForBids:
 
     Swap contracts (:mod:`marsmarket.market.swaps`): ``swaps`` invites each
     bidder to offer exchanges of one of its tasks for one of ``tasks``,
-    which a RoboTrader lists in its route's order.
+    which a RoboTrader lists in its route's order.  Pair contracts
+    (:mod:`marsmarket.market.pairs`): ``pairs`` invites each bidder to
+    propose a new split of both routes (``tasks`` is then the whole route).
     """
 
     auction: int
@@ -65,6 +67,7 @@ class CallForBids:
     bundles: tuple[tuple[str, ...], ...] = ()
     bundle_size: int = 0
     swaps: bool = False
+    pairs: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,6 +79,9 @@ class Bid:
     ``swaps`` are its exchange offers ``(task, give, price)``: it takes the
     auctioneer's ``task`` and gives its own ``give`` for ``price`` (the
     change of its own cost + epsilon; negative: the bidder pays).
+    ``pairs`` are its pair proposals ``(route for the auctioneer, route for
+    itself, price)``: both routes re-planned together, the price being the
+    change of its own cost + epsilon.
     """
 
     auction: int
@@ -83,6 +89,7 @@ class Bid:
     prices: tuple[tuple[str, float], ...]
     bundles: tuple[tuple[tuple[str, ...], float], ...] = ()
     swaps: tuple[tuple[str, str, float], ...] = ()
+    pairs: tuple[tuple[tuple[str, ...], tuple[str, ...], float], ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,7 +108,11 @@ class Award:
     A swap (:mod:`marsmarket.market.swaps`) is two awards: the seller's
     names in ``exchange`` the buyer's task it wants back; the buyer, taking
     it, gives that task back at once in a mandatory *return* award whose
-    ``answers`` is the first award's id.
+    ``answers`` is the first award's id.  A pair contract
+    (:mod:`marsmarket.market.pairs`) moves any number of tasks each way:
+    ``exchange`` are all the tasks the seller wants back (maybe none) and
+    ``route`` is the buyer's schedule after the contract, in the order it
+    was priced.
     """
 
     award: str
@@ -113,8 +124,9 @@ class Award:
     mandatory: bool = False
     give_back: bool = False
     bundle: tuple[str, ...] = ()
-    exchange: str = ""
+    exchange: tuple[str, ...] = ()
     answers: str = ""
+    route: tuple[str, ...] = ()
 
     @property
     def tasks(self) -> tuple[str, ...]:

@@ -64,7 +64,7 @@ class Mode(StrEnum):
 
 #: The OpTrader's clearing rules and the RoboTraders' contract types (``paper`` / ``single``: the paper's).
 CLEARINGS = ("paper", "combinatorial")
-CONTRACTS = ("single", "bundle", "swap", "all")
+CONTRACTS = ("single", "bundle", "swap", "pair", "all")
 
 #: The paper's five modes, in Table 1's order.
 MODES = (Mode.NRTA, Mode.OTRAND, Mode.OTFIRST, Mode.OTNORM, Mode.OTAFTER)
@@ -115,8 +115,9 @@ class MarketConfig:
         What a RoboTrader sells: ``"single"`` tasks (the paper's), also
         ``"bundle"`` s of two tasks adjacent on its route
         (:mod:`marsmarket.market.bundles`), also ``"swap"`` s of one of its
-        tasks for one of a bidder's (:mod:`marsmarket.market.swaps`), or
-        ``"all"`` of them.
+        tasks for one of a bidder's (:mod:`marsmarket.market.swaps`), also
+        ``"pair"`` contracts re-splitting its route and a bidder's
+        (:mod:`marsmarket.market.pairs`), or ``"all"`` of them.
     pricing
         How a rover's scheduler prices bids and reserves: ``"insertion"``
         (cheapest insertion and splice removal, then re-optimised) or

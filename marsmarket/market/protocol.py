@@ -77,7 +77,8 @@ class AuctionRecord:
     ``reserves`` maps task id -> the auctioneer's reserve at clearing (``inf``
     for the OpTrader); ``bundles`` are the bundles it offered whole and
     ``bundle_reserves`` their reserves (what removing all of one saves); ``swaps`` whether it
-    invited swap offers (:mod:`marsmarket.market.swaps`).
+    invited swap offers (:mod:`marsmarket.market.swaps`), ``pairs`` pair proposals
+    (:mod:`marsmarket.market.pairs`).
     """
 
     auction: int
@@ -92,6 +93,7 @@ class AuctionRecord:
     bundles: tuple[tuple[str, ...], ...] = ()
     bundle_reserves: dict[tuple[str, ...], float] = field(default_factory=dict)
     swaps: bool = False
+    pairs: bool = False
 
 
 class TraderObserver:
@@ -304,14 +306,14 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
     ) -> AuctionRecord:
         """Offer ``offered`` (and ``bundles`` of them, each sold whole) until ``closes_at``; arm the closing timer."""
         self._auction_seq += 1
-        swaps = self.swap_calls()
+        swaps, pairs = self.swap_calls(), self.pair_calls()
         rec = AuctionRecord(
-            self._auction_seq, self.name, self.clock.now, closes_at, offered, bundles=bundles, swaps=swaps
+            self._auction_seq, self.name, self.clock.now, closes_at, offered, bundles=bundles, swaps=swaps, pairs=pairs
         )
         self.auction = rec
         if announce:
             call = CallForBids(
-                rec.auction, self.name, offered, closes_at, self.bid_limit(), bundles, self.bundle_size(), swaps
+                rec.auction, self.name, offered, closes_at, self.bid_limit(), bundles, self.bundle_size(), swaps, pairs
             )
             for peer in self.team.peers(self.name):
                 if peer not in self.down:
@@ -330,6 +332,10 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
 
     def swap_calls(self) -> bool:
         """Whether calls invite swap offers (``CallForBids.swaps``; RoboTraders with swap contracts)."""
+        return False
+
+    def pair_calls(self) -> bool:
+        """Whether calls invite pair proposals (``CallForBids.pairs``; RoboTraders with pair contracts)."""
         return False
 
     def _close(self, rec: AuctionRecord) -> None:
@@ -361,8 +367,9 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
         *,
         mandatory: bool = False,
         give_back: bool = False,
-        exchange: str = "",
+        exchange: tuple[str, ...] = (),
         answers: str = "",
+        route: tuple[str, ...] = (),
     ) -> Award:
         """Debit ``price``, keep the award in the outbox and send it (resent until answered).
 
@@ -374,7 +381,7 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
         auction = rec.auction if rec is not None else 0
         award = Award(
             f"{self.name}#{self._award_seq}", auction, self.name, buyer, task, float(price), mandatory, give_back,
-            bundle, exchange, answers,
+            bundle, exchange, answers, route,
         )  # fmt: skip
         self.account.debit(award.award, award.label, buyer, price)
         self.outbox[award.award] = award

@@ -16,6 +16,7 @@ from marsmarket.market.clearing import clear_robotrader
 from marsmarket.market.ledger import Account
 from marsmarket.market.messages import Award, AwardAck, AwardReject, Bid, CallForBids
 from marsmarket.market.modes import MarketConfig, Mode
+from marsmarket.market.pairs import PairProposal, PairSale, best_pair, pair_offer
 from marsmarket.market.protocol import AuctionRecord
 from marsmarket.market.swaps import best_swap, swap_offers
 from marsmarket.market.traders import MarketTrader
@@ -27,10 +28,17 @@ __all__ = ["Prices", "RoboTrader"]
 
 log = logging.getLogger("marsmarket")
 
-#: A bid's prices: singles, bundles, then swap offers.
+#: A bid's prices: singles, bundles, swap offers, then pair proposals.
 Prices = tuple[
-    tuple[tuple[str, float], ...], tuple[tuple[tuple[str, ...], float], ...], tuple[tuple[str, str, float], ...]
+    tuple[tuple[str, float], ...],
+    tuple[tuple[tuple[str, ...], float], ...],
+    tuple[tuple[str, str, float], ...],
+    tuple[PairProposal, ...],
 ]
+
+#: A contract of ours waiting for its other half: (buyer, the tasks it gives back, our route once they are
+#: here, our route before the contract); the routes are empty for a swap.
+Pending = tuple[str, tuple[str, ...], tuple[str, ...], tuple[str, ...]]
 
 
 class RoboTrader(MarketTrader):
@@ -67,7 +75,7 @@ class RoboTrader(MarketTrader):
         self.jitter = jitter or np.random.default_rng(0)
         self._retry_at = -1.0
         self._open_at: float | None = None
-        self.awaiting: dict[str, tuple[str, str]] = {}  # swap award id -> (buyer, the task it gives back)
+        self.awaiting: dict[str, Pending] = {}  # swap / pair award id -> what comes back
 
     def holdings(self) -> tuple[str, ...]:
         tasks = self.problem.tasks
@@ -83,18 +91,30 @@ class RoboTrader(MarketTrader):
     def locked(self) -> bool:
         """Whether a swap of this trader waits for the task it gets back (it then sells, bids and takes
         nothing else: :mod:`marsmarket.market.swaps`)."""
-        return any(peer not in self.dead for peer, _ in self.awaiting.values())
+        return any(pending[0] not in self.dead for pending in self.awaiting.values())
 
     def swap_calls(self) -> bool:
         return self.config.contracts in ("swap", "all")
 
+    def pair_calls(self) -> bool:
+        """Pair proposals are invited once the OpTrader has nothing left to sell (round robin: the token
+        says so; asynchronous: always), so the allocation's churn is not re-planned pair by pair."""
+        if self.config.contracts not in ("pair", "all"):
+            return False
+        tok = self.holding
+        return self.sync is Sync.ASYNC or (tok is not None and not getattr(tok, "op_left", True))
+
     def take_back(self, award: Award) -> None:
         index = self.problem.task_index
-        if award.bundle:
-            self.scheduler.add_bundle([index[t] for t in award.tasks])
+        pending = self.awaiting.pop(award.award, None)  # a refused swap or pair: nothing comes back
+        js = [index[t] for t in award.tasks]
+        if pending is not None and pending[3] and set(self.scheduler.route) | set(js) == {index[t] for t in pending[3]}:
+            self.scheduler.adopt([index[t] for t in pending[3]])  # the route it had before the pair contract
+        elif award.bundle and len(award.tasks) <= 3:
+            self.scheduler.add_bundle(js)
         else:
-            self.scheduler.add(index[award.task])
-        self.awaiting.pop(award.award, None)  # a refused swap: nothing comes back
+            for j in js:
+                self.scheduler.add(j)
         self.route_changed()
 
     def offer_bundles(self, offer: tuple[str, ...]) -> tuple[tuple[str, ...], ...]:
@@ -124,7 +144,7 @@ class RoboTrader(MarketTrader):
             route=tuple(tasks[i].id for i in self.scheduler.route),
             rejected_awards=tuple(sorted(self.rejected_awards)),
             refuses=tuple(sorted(self.refuses)),
-            awaiting=tuple((a, peer, give) for a, (peer, give) in sorted(self.awaiting.items())),
+            awaiting=tuple((a, *pending) for a, pending in sorted(self.awaiting.items())),
         )
         return state
 
@@ -137,7 +157,8 @@ class RoboTrader(MarketTrader):
                 self.scheduler.add(index[task])
         self.rejected_awards = set(state["rejected_awards"])
         self.refuses = set(state["refuses"])
-        self.awaiting = {a: (peer, give) for a, peer, give in state.get("awaiting", ())}
+        self.awaiting = {a: (peer, tuple(gives), tuple(after), tuple(before))
+                         for a, peer, gives, after, before in state.get("awaiting", ())}  # fmt: skip
 
     def auction_started(self) -> None:
         self.wants = False
@@ -154,7 +175,8 @@ class RoboTrader(MarketTrader):
         # an auctioneer offers the same tasks turn after turn: while this rover's schedule stays the
         # same (and what it refuses), so does its bid
         state = (
-            call.tasks, call.best, call.bundles, call.bundle_size, call.swaps, self.scheduler.version, len(self.refuses)
+            call.tasks, call.best, call.bundles, call.bundle_size, call.swaps, call.pairs, self.scheduler.version,
+            len(self.refuses),
         )  # fmt: skip
         last = self._last_bid.get(call.auctioneer)
         if last is not None and last[0] == state:
@@ -162,16 +184,17 @@ class RoboTrader(MarketTrader):
         else:
             prices = self._prices(call)
             self._last_bid[call.auctioneer] = (state, prices)
-        singles, bundles, swaps = prices
-        if singles or bundles or swaps:
-            self.send(call.auctioneer, Bid(call.auction, self.name, singles, bundles, swaps))
+        singles, bundles, swaps, pairs = prices
+        if singles or bundles or swaps or pairs:
+            self.send(call.auctioneer, Bid(call.auction, self.name, singles, bundles, swaps, pairs))
 
     def _prices(self, call: CallForBids) -> Prices:
         """Cost + epsilon of each offered task this rover can do (only the lowest ``call.best``), and of
         the bundles: the offered ones, or those it forms from its cheapest tasks when invited."""
         idx = self._indices(call.tasks)
+        pairs = pair_offer(self.problem, self.scheduler, call, self.epsilon, frozenset(self.refuses))
         if not len(idx):
-            return (), (), ()
+            return (), (), (), pairs
         price = self.scheduler.add_costs(idx, call.best) + self.epsilon
         keep = np.flatnonzero(price < np.inf)
         order = keep[np.lexsort((idx[keep], price[keep]))]  # cheapest first, ties by task order
@@ -186,7 +209,7 @@ class RoboTrader(MarketTrader):
         if call.bundle_size > 1:
             offered += own_bundles(idx[order].tolist(), call.bundle_size)
         swaps = swap_offers(self.problem, self.scheduler, call, self.epsilon, frozenset(self.refuses))
-        return singles, bundle_prices(self.scheduler, offered, self.epsilon, ids), swaps
+        return singles, bundle_prices(self.scheduler, offered, self.epsilon, ids), swaps, pairs
 
     def _indices(self, offered: tuple[str, ...]) -> np.ndarray:
         """Indices of the offered tasks this rover would bid on (the same offer comes again and
@@ -271,10 +294,12 @@ class RoboTrader(MarketTrader):
             self.refresh()
             index = self.problem.task_index
             js = [index[t] for t in award.tasks]
-            if award.answers:  # the other half of a swap of ours: never refused
-                ok = bool(self.scheduler.add_costs(np.array(js, dtype=np.intp))[0] < np.inf)
+            if award.answers:  # the other half of a swap or pair of ours: never refused
+                ok = bool((self.scheduler.add_costs(np.array(js, dtype=np.intp)) < np.inf).all())
             elif self.locked():
                 ok = False
+            elif award.route:  # a pair contract: adopt the route, give ``exchange`` back
+                ok = self._pair_ok(award, js)
             elif award.exchange:  # one contract: give ``exchange`` back, take the task
                 ok = self._exchange_ok(award, js)
             else:
@@ -293,9 +318,20 @@ class RoboTrader(MarketTrader):
     def _affordable(self, cost: float, price: float) -> bool:
         return cost + self.epsilon <= price + 1e-9 * max(1.0, abs(price))
 
+    def _pair_ok(self, award: Award, js: list[int]) -> bool:
+        """Whether this trader still holds what a pair proposal wants back, would then hold exactly the
+        route's tasks, and that route costs it at most the price minus epsilon more than its own."""
+        index = self.problem.task_index
+        gives = {index.get(t, -1) for t in award.exchange}
+        route = [index.get(t, -1) for t in award.route]
+        held = set(self.scheduler.route)
+        if not gives <= held or set(route) != (held - gives) | set(js) or any(t in self.refuses for t in award.tasks):
+            return False
+        return self._affordable(self.scheduler.order_cost(route) - self.scheduler.cost(), award.price)
+
     def _exchange_ok(self, award: Award, js: list[int]) -> bool:
         """Whether this trader still holds the task a swap proposal wants back and gains by the price."""
-        give = self.problem.task_index.get(award.exchange)
+        give = self.problem.task_index.get(award.exchange[0])
         if give is None or give not in self.scheduler.route or award.task in self.refuses:
             return False
         return self._affordable(float(self.scheduler.exchange_costs(give, np.array(js))[0]), award.price)
@@ -303,8 +339,19 @@ class RoboTrader(MarketTrader):
     def _take(self, award: Award, js: list[int]) -> None:
         """Take ``award`` (its tasks ``js``); a swap proposal gives its ``exchange`` back at once."""
         self.seen_awards.add(award.award)
-        if award.exchange:
-            self.scheduler.exchange(self.problem.task_index[award.exchange], js[0])
+        index = self.problem.task_index
+        pending = self.awaiting.get(award.answers) if award.answers else None
+        if award.route:
+            self.scheduler.adopt([index[t] for t in award.route])
+        elif pending is not None and pending[2]:  # the other half of our pair contract: our new route
+            after = [index[t] for t in pending[2]]
+            if set(after) == set(self.scheduler.route) | set(js):
+                self.scheduler.adopt(after)
+            else:  # pragma: no cover - locked, its route cannot have changed meanwhile
+                for j in js:
+                    self.scheduler.add(j)
+        elif award.exchange:
+            self.scheduler.exchange(index[award.exchange[0]], js[0])
         elif award.bundle:
             self.scheduler.add_bundle(js)
         else:
@@ -315,12 +362,14 @@ class RoboTrader(MarketTrader):
             self.dirty = True
         self.change("take", award)
         if award.exchange:  # the return award, kept in our outbox until the proposer has it
-            self.send_award(None, award.seller, award.exchange, 0.0, mandatory=True, answers=award.award)
+            back = award.exchange
+            self.send_award(None, award.seller, back[0], 0.0, back[1:], mandatory=True, answers=award.award)
         self.route_changed()
 
     # ------------------------------------------------------------ selling
     def clear(self, rec: AuctionRecord) -> None:
-        """Sell at most one contract: the most profitable single, bundle or swap bid below its reserve."""
+        """Sell at most one contract: the most profitable single, bundle, swap or pair bid below its reserve
+        (ties: a sale, then a swap, then a pair)."""
         self.refresh()
         index = self.problem.task_index
         held = set(self.scheduler.route)
@@ -332,16 +381,23 @@ class RoboTrader(MarketTrader):
         }
         choice = clear_robotrader(rec.bids, rec.reserves, index, rec.bundle_reserves)
         swap = self._best_swap(rec) if rec.swaps else None
-        if swap is not None and choice is not None:
+        pair = self._best_pair(rec) if rec.pairs else None
+        gain = -np.inf
+        if choice is not None:
             _, tasks, price = choice
-            reserve = rec.reserves[tasks[0]] if len(tasks) == 1 else rec.bundle_reserves[tasks]
-            if not swap[4] > reserve - price:
-                swap = None  # the sale gains as much (ties: the sale)
-        if swap is not None:
+            gain = (rec.reserves[tasks[0]] if len(tasks) == 1 else rec.bundle_reserves[tasks]) - price
+        if swap is not None and not swap[4] > gain:
+            swap = None  # the sale gains as much (ties: the sale)
+        gain = max(gain, swap[4]) if swap is not None else gain
+        if pair is not None and not pair[6] > gain:
+            pair = None
+        if pair is not None:
+            award = self._sell_pair(rec, pair)
+        elif swap is not None:
             buyer, task, give, price, _ = swap
             self.scheduler.release(index[task])  # not re-optimised: the route the swap was priced on
-            award = self.send_award(rec, buyer, task, price, exchange=give)
-            self.awaiting[award.award] = (buyer, give)
+            award = self.send_award(rec, buyer, task, price, exchange=(give,))
+            self.awaiting[award.award] = (buyer, (give,), (), ())
         elif choice is not None:
             buyer, tasks, price = choice
             if len(tasks) > 1:
@@ -357,6 +413,34 @@ class RoboTrader(MarketTrader):
             self.clean = False
             self.local_changes += 1
         self.observer.on_change(self, "sold", award)
+
+    def _best_pair(self, rec: AuctionRecord) -> PairSale | None:
+        """The most profitable pair proposal in ``rec``, its own side priced exactly now."""
+        index, ids = self.problem.task_index, [t.id for t in self.problem.tasks]
+        held = tuple(ids[t] for t in self.scheduler.route)
+        base = self.scheduler.cost()
+        side: dict[tuple[str, ...], float] = {}
+        for bid in rec.bids.values():
+            for new_a, _, _ in bid.pairs:
+                if new_a not in side and all(t in index for t in new_a):
+                    side[new_a] = self.scheduler.order_cost([index[t] for t in new_a]) - base
+        return best_pair(rec.bids, held, side)
+
+    def _sell_pair(self, rec: AuctionRecord, pair: PairSale) -> Award:
+        """Commit a pair sale (:mod:`marsmarket.market.pairs`): splice what is sold out and wait for what
+        comes back, or, if nothing does, take the new route at once."""
+        buyer, sold, back, mine, theirs, price, _ = pair
+        index, ids = self.problem.task_index, [t.id for t in self.problem.tasks]
+        before = tuple(ids[t] for t in self.scheduler.route)
+        if back:
+            for t in sold:
+                self.scheduler.release(index[t])  # not re-optimised until the rest of the contract is here
+        else:
+            self.scheduler.adopt([index[t] for t in mine])
+        award = self.send_award(rec, buyer, sold[0], price, sold[1:], exchange=back, route=theirs)
+        if back:
+            self.awaiting[award.award] = (buyer, back, mine, before)
+        return award
 
     def _best_swap(self, rec: AuctionRecord) -> tuple[str, str, str, float, float] | None:
         """The most profitable swap offered in ``rec``, its own side priced exactly now."""

@@ -128,6 +128,18 @@ class Scheduler(Protocol):
         """Splice ``task`` out without re-optimising (a swap's proposer, until the other task arrives)."""
         ...
 
+    def starts(self) -> np.ndarray:
+        """Distances (m) from the rover's position to every task."""
+        ...
+
+    def order_cost(self, order: Sequence[int]) -> float:
+        """Cost (s) of doing ``order`` from the rover's position; ``inf`` if it cannot do one of them."""
+        ...
+
+    def adopt(self, order: Sequence[int]) -> None:
+        """Make ``order`` the schedule (a pair contract's route), then re-optimise (never dearer)."""
+        ...
+
 
 class _RouteScheduler:
     """Shared state and pricing; subclasses decide how to re-optimise."""
@@ -300,6 +312,29 @@ class _RouteScheduler:
 
     def release(self, task: int) -> None:
         self._splice(task)
+        self._changed()
+
+    def starts(self) -> np.ndarray:
+        return self.geo.start_dist[self.rover]
+
+    def order_cost(self, order: Sequence[int]) -> float:
+        if not len(order):
+            return 0.0
+        r = np.asarray(order, dtype=np.intp)
+        if not self._capable[r].all():
+            return float("inf")
+        length = float(self.geo.start_dist[self.rover, r[0]] + self.geo.dist[r[:-1], r[1:]].sum())
+        return length / self._speed + float(self._durations[r].sum())
+
+    def adopt(self, order: Sequence[int]) -> None:
+        route = [int(t) for t in order]
+        if len(set(route)) != len(route) or not self._capable[route].all():
+            raise ValueError(f"rover {self.rover} cannot take the schedule {route}")
+        self._route = route
+        self._held = set(route)
+        self._blocked = ~self._capable
+        self._blocked[route] = True
+        self._reoptimise(list(route))
         self._changed()
 
     def relocate(self, x: float, y: float) -> None:

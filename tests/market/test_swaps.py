@@ -58,7 +58,7 @@ def test_a_responder_that_no_longer_holds_the_task_refuses_the_whole_swap() -> N
     sent: list[object] = []
     b.send = lambda to, msg: sent.append(msg)  # type: ignore[method-assign]
     before = b.scheduler.route
-    proposal = Award("r1#9", 1, "r1", b.name, "rock-01", 1e6, exchange="rock-02")  # rock-02 is r1's
+    proposal = Award("r1#9", 1, "r1", b.name, "rock-01", 1e6, exchange=("rock-02",))  # rock-02 is r1's
     b.on_award(proposal)
     b.on_award(proposal)
     assert b.scheduler.route == before and not b.outbox
@@ -73,7 +73,7 @@ def test_a_responder_takes_a_swap_in_one_step_and_answers_copies_alike() -> None
     b.send = lambda to, msg: sent.append(msg)  # type: ignore[method-assign]
     index = s.problem.task_index
     price = float(b.scheduler.exchange_costs(index["rock-03"], np.array([index["rock-01"]]))[0]) + SWAP.epsilon
-    proposal = Award("r1#9", 1, "r1", b.name, "rock-01", price, exchange="rock-03")
+    proposal = Award("r1#9", 1, "r1", b.name, "rock-01", price, exchange=("rock-03",))
     b.on_award(proposal)
     b.on_award(proposal)
     assert sorted(b.holdings()) == ["rock-01", "rock-04"]
@@ -90,7 +90,7 @@ def test_a_trader_locked_on_a_swap_sells_bids_and_takes_nothing_else() -> None:
     sent: list[object] = []
     a.send = lambda to, msg: sent.append(msg)  # type: ignore[method-assign]
     a.scheduler.release(s.problem.task_index["rock-01"])
-    a.awaiting["r1#1"] = ("r2", "rock-03")
+    a.awaiting["r1#1"] = ("r2", ("rock-03",), (), ())
     assert a.locked() and a.sell_now() == ()
     a.on_award(Award("r2#5", 1, "r2", a.name, "rock-04", 1e6))
     assert isinstance(sent[-1], AwardReject) and "rock-04" not in a.holdings()
@@ -165,8 +165,8 @@ def test_a_lock_survives_a_journal_round_trip() -> None:
     s = MarketSession(FIELD, "otnorm", 1, config=SWAP, initial=PLACED)
     a = s.robots[0]
     a.scheduler.release(s.problem.task_index["rock-01"])
-    a.awaiting["r1#1"] = ("r2", "rock-03")
+    a.awaiting["r1#1"] = ("r2", ("rock-03",), (), ())
     fresh = MarketSession(FIELD, "otnorm", 1, config=SWAP).robots[0]
     fresh.recover(a.stable())
-    assert fresh.awaiting == {"r1#1": ("r2", "rock-03")} and fresh.locked()
+    assert fresh.awaiting == {"r1#1": ("r2", ("rock-03",), (), ())} and fresh.locked()
     assert sorted(fresh.holdings()) == ["rock-02"]
