@@ -44,7 +44,7 @@ class SwapMachine(MarketMachine):
         bus=faults(),
         kind=st.sampled_from(["insertion", "whistling"]),
         sync=st.sampled_from(["round-robin", "async"]),
-        contracts=st.sampled_from(["swap", "all"]),
+        contracts=st.sampled_from(["swap", "pair", "all"]),
     )
     def start(
         self, seed: int, rocks: int, rovers: int, mapa: int, bus: Faults, kind: str, sync: str, contracts: str

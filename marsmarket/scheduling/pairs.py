@@ -15,8 +15,8 @@ or a tail exchange (a reversal through Z).  The path is brought to a local
 optimum by the same don't-look-bit descent the schedulers use
 (:func:`~marsmarket.scheduling.routes.descend`), then improved by
 iterated local search (Lourenco, Martin and Stuetzle 2003): a double-bridge
-kick (a random segment reversal on short paths), a descent from the new
-edges only, kept if shorter.
+kick and a descent from the new edges only, kept if shorter (on a short path,
+which has few double bridges, a random restart and a full descent instead).
 
 Deterministic: the kicks come from a generator seeded by the routes
 themselves, so the same two routes give the same split, wherever computed.
@@ -37,6 +37,7 @@ __all__ = ["PATIENCE", "pair_split"]
 PATIENCE = 12
 _FAR = 1e12  # the two rovers' positions are never joined
 _TOL = 1e-9
+_BRIDGE = 11  # from this many nodes between the rovers a kick is a double bridge, below a restart
 
 
 def _seed(route_a: Sequence[int], route_b: Sequence[int]) -> np.random.Generator:
@@ -106,18 +107,15 @@ def pair_split(
     idle, limit = 0, PATIENCE if patience is None else patience
     while idle < limit:
         idle += 1
-        if inner >= 8:  # double bridge: A B C D -> A C B D
+        if inner >= _BRIDGE:  # double bridge: A B C D -> A C B D
             i, j, k = (int(x) for x in np.sort(rng.choice(np.arange(2, inner + 1), size=3, replace=False)))
             new = np.concatenate((best[:i], best[j:k], best[i:j], best[k:]))
-            dirty = [(int(new[x - 1]), int(new[x])) for x in (i, i + k - j, k)]
-        elif inner >= 3:  # a random reversal
-            i, j = sorted(int(x) for x in rng.choice(np.arange(1, inner + 1), size=2, replace=False))
-            new = best.copy()
-            new[i : j + 1] = new[i : j + 1][::-1]
-            dirty = [(int(new[i - 1]), int(new[i])), (int(new[j]), int(new[j + 1]))]
+            new = descend(m, new, [(int(new[x - 1]), int(new[x])) for x in (i, i + k - j, k)])
+        elif inner >= 3:  # few tasks (few double bridges): a random restart
+            new = np.concatenate(([s], rng.permutation(best[1:-1]), [e]))
+            new = descend(m, new, None)
         else:
-            break  # two tasks: the descent has tried every split
-        new = descend(m, new, dirty)
+            break  # one task: the descent has tried both rovers
         length = _length(m, new)
         if length < best_len - _TOL:
             best, best_len, idle = new, length, 0
