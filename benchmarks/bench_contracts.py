@@ -11,8 +11,9 @@ A script that measures and prints (never a test).  Usage::
 Variants: ``paper`` (the paper's clearing and single-task contracts),
 ``combinatorial`` (OpTrader winner determination over bundle bids),
 ``bundle`` (RoboTraders also sell adjacent pairs), ``combinatorial+bundle``,
-``swap`` (RoboTraders also exchange one task each with a bidder), ``all``
-(bundles and swaps) and ``combinatorial+all`` (every contract on), ``whistling`` and
+``swap`` (RoboTraders also exchange one task each with a bidder), ``pair`` (two
+RoboTraders re-split both their routes: :mod:`marsmarket.market.pairs`), ``all``
+(bundles, swaps and pairs) and ``combinatorial+all`` (every contract on), ``whistling`` and
 ``combinatorial+bundle+whistling`` (``--pricing whistling``: bids and reserves priced by the
 schedulers' WHISTLING search).  Quality is the gap of OTnorm and OTafter to the
 exact solver's proven optimum (``solvers.solve_exact``; a seed it does not
@@ -53,6 +54,7 @@ VARIANTS = {
     "bundle": MarketConfig(contracts="bundle"),
     "combinatorial+bundle": MarketConfig(clearing="combinatorial", contracts="bundle"),
     "swap": MarketConfig(contracts="swap"),
+    "pair": MarketConfig(contracts="pair"),
     "all": MarketConfig(contracts="all"),
     "combinatorial+all": MarketConfig(clearing="combinatorial", contracts="all"),
     "whistling": MarketConfig(pricing="whistling"),
@@ -145,9 +147,10 @@ def _faults(runs: int, rocks: int, rovers: int) -> None:
             stats.update(mon.stats)
             stats["rejected"] += res.rejected
         print(
-            f"  {name:<21} runs with a violation {bad}/{runs}, not quiescent {stuck}; trades {stats['trades']} "
-            f"(bundles {stats['bundle_trades']}, swaps {stats['swap_trades']}), bundle awards taken "
-            f"{stats['bundle_takes']}, swaps taken {stats['swap_takes']} and completed {stats['swap_returns']}, "
+            f"  {name:<31} runs with a violation {bad}/{runs}, not quiescent {stuck}; trades {stats['trades']} "
+            f"(bundles {stats['bundle_trades']}, swaps {stats['swap_trades']}, pairs {stats['pair_trades']}), "
+            f"bundle awards taken {stats['bundle_takes']}, swaps taken {stats['swap_takes']}, pairs taken "
+            f"{stats['pair_takes']}, return awards taken {stats['swap_returns']}, "
             f"refused {stats['rejected']}, trades not lowering the real cost {stats['trades_not_lowering_travel']} "
             f"({time.perf_counter() - t0:.0f} s)",
             flush=True,

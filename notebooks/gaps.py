@@ -353,7 +353,7 @@ for eps in SWEEP_EPSILONS:
 # epsilon.
 
 # %% [markdown]
-# ## Beyond the paper's contracts: bundles, swaps, combinatorial clearing
+# ## Beyond the paper's contracts: bundles, swaps, pairs, combinatorial clearing
 #
 # None of these is the paper's rule (Goldberg et al. 2003 trade single
 # tasks; their Sec. 6 names bundles and a combinatorial exchange as future
@@ -363,9 +363,12 @@ for eps in SWEEP_EPSILONS:
 # RoboTraders also sell pairs of adjacent tasks.  `--contracts swap`: two
 # rovers exchange one task each (Sandholm's 1998 S-contracts), found by the
 # call and the bids alone and committed all or nothing
-# (`marsmarket.market.swaps`).  `all` is bundles and swaps; with
-# `combinatorial` every contract is on.  Gaps of OTnorm to the proven
-# optimum on the fields above.
+# (`marsmarket.market.swaps`).  `--contracts pair`: once the OpTrader has
+# sold everything, two rovers re-split all their tasks between them (a
+# bidder re-plans both routes together, as one open path with a free edge,
+# and proposes the split; `marsmarket.market.pairs`).  `all` is bundles,
+# swaps and pairs; with `combinatorial` every contract is on.  Gaps of
+# OTnorm to the proven optimum on the fields above.
 
 # %%
 VARIANTS = {
@@ -373,6 +376,7 @@ VARIANTS = {
     "combinatorial": MarketConfig(clearing="combinatorial"),
     "bundle": MarketConfig(contracts="bundle"),
     "swap": MarketConfig(contracts="swap"),
+    "pair": MarketConfig(contracts="pair"),
     "all": MarketConfig(contracts="all"),
     "combinatorial+all": MarketConfig(clearing="combinatorial", contracts="all"),
 }
@@ -390,13 +394,15 @@ for name in VARIANTS:
 
 # %% [markdown]
 # At the paper's scale (`python benchmarks/bench_contracts.py`: 50 rocks, 6
-# rovers, seeds 0-9) the new contracts leave MAPA 1 where it is (1.37%
-# paper, 1.37% swap, 1.45% all) and shrink the MAPA 3 / 6 gaps (3.49% /
-# 6.56% paper, 1.71% / 2.52% with bundles and swaps); the README has the
-# rest.  Why not MAPA 1:
+# rovers, seeds 0-9) bundles and swaps leave MAPA 1 where it is (1.37%
+# paper, 1.37% swap, 1.45% bundle) and shrink the MAPA 3 / 6 gaps (3.49% /
+# 6.56% paper, 2.18% / 4.17% swap).  Why not MAPA 1:
 # at the paper's OTnorm MAPA 1 outcome no single move, no swap, no chain of
 # three single moves and no cycle of three lowers the cost on any of the 10
 # fields (`bench_contracts.py --neighbourhoods 10`, insertion priced): the
 # market sits in an assignment that only larger restructurings reach (on
 # field 0 it uses 3 rovers, 27, 21 and 2 rocks; the optimum uses 4, with
-# 10-17 rocks each).
+# 10-17 rocks each).  A pair contract is such a restructuring: with it the
+# MAPA 1 / 3 / 6 gaps are 0.44% / 0.36% / 0.42% (field 0 at the proven
+# optimum), at 2.4x / 3.8x / 4.7x the paper's CPU time; the README has the
+# rest.
