@@ -13,12 +13,13 @@ import numpy as np
 from marsmarket.bus.base import Bus, Clock
 from marsmarket.market.bundles import adjacent_pairs, bundle_prices, own_bundles
 from marsmarket.market.clearing import clear_robotrader
+from marsmarket.market.exchanges import ExchangeContracts, Pending
 from marsmarket.market.ledger import Account
 from marsmarket.market.messages import Award, AwardAck, AwardReject, Bid, CallForBids
 from marsmarket.market.modes import MarketConfig, Mode
-from marsmarket.market.pairs import PairProposal, PairSale, best_pair, pair_offer
+from marsmarket.market.pairs import PairProposal, pair_offer
 from marsmarket.market.protocol import AuctionRecord
-from marsmarket.market.swaps import best_swap, swap_offers
+from marsmarket.market.swaps import swap_offers
 from marsmarket.market.traders import MarketTrader
 from marsmarket.market.turns import Sync, Team
 from marsmarket.problem import Problem
@@ -36,12 +37,8 @@ Prices = tuple[
     tuple[PairProposal, ...],
 ]
 
-#: A contract of ours waiting for its other half: (buyer, the tasks it gives back, our route once they are
-#: here, our route before the contract); the routes are empty for a swap.
-Pending = tuple[str, tuple[str, ...], tuple[str, ...], tuple[str, ...]]
 
-
-class RoboTrader(MarketTrader):
+class RoboTrader(ExchangeContracts, MarketTrader):
     """A rover's trader: bids cost + epsilon, re-auctions its own tasks.
 
     Its scheduler is the oracle of feasibility and cost (the planning layer
@@ -88,28 +85,11 @@ class RoboTrader(MarketTrader):
             return ()
         return self.holdings()
 
-    def locked(self) -> bool:
-        """Whether a swap of this trader waits for the task it gets back (it then sells, bids and takes
-        nothing else: :mod:`marsmarket.market.swaps`)."""
-        return any(pending[0] not in self.dead for pending in self.awaiting.values())
-
-    def swap_calls(self) -> bool:
-        return self.config.contracts in ("swap", "all")
-
-    def pair_calls(self) -> bool:
-        """Pair proposals are invited once the OpTrader has nothing left to sell (round robin: the token
-        says so; asynchronous: always), so the allocation's churn is not re-planned pair by pair."""
-        if self.config.contracts not in ("pair", "all"):
-            return False
-        tok = self.holding
-        return self.sync is Sync.ASYNC or (tok is not None and not getattr(tok, "op_left", True))
-
     def take_back(self, award: Award) -> None:
         index = self.problem.task_index
-        pending = self.awaiting.pop(award.award, None)  # a refused swap or pair: nothing comes back
         js = [index[t] for t in award.tasks]
-        if pending is not None and pending[3] and set(self.scheduler.route) | set(js) == {index[t] for t in pending[3]}:
-            self.scheduler.adopt([index[t] for t in pending[3]])  # the route it had before the pair contract
+        if self._restore(award, js):
+            pass
         elif award.bundle and len(award.tasks) <= 3:
             self.scheduler.add_bundle(js)
         else:
@@ -318,40 +298,11 @@ class RoboTrader(MarketTrader):
     def _affordable(self, cost: float, price: float) -> bool:
         return cost + self.epsilon <= price + 1e-9 * max(1.0, abs(price))
 
-    def _pair_ok(self, award: Award, js: list[int]) -> bool:
-        """Whether this trader still holds what a pair proposal wants back, would then hold exactly the
-        route's tasks, and that route costs it at most the price minus epsilon more than its own."""
-        index = self.problem.task_index
-        gives = {index.get(t, -1) for t in award.exchange}
-        route = [index.get(t, -1) for t in award.route]
-        held = set(self.scheduler.route)
-        if not gives <= held or set(route) != (held - gives) | set(js) or any(t in self.refuses for t in award.tasks):
-            return False
-        return self._affordable(self.scheduler.order_cost(route) - self.scheduler.cost(), award.price)
-
-    def _exchange_ok(self, award: Award, js: list[int]) -> bool:
-        """Whether this trader still holds the task a swap proposal wants back and gains by the price."""
-        give = self.problem.task_index.get(award.exchange[0])
-        if give is None or give not in self.scheduler.route or award.task in self.refuses:
-            return False
-        return self._affordable(float(self.scheduler.exchange_costs(give, np.array(js))[0]), award.price)
-
     def _take(self, award: Award, js: list[int]) -> None:
         """Take ``award`` (its tasks ``js``); a swap proposal gives its ``exchange`` back at once."""
         self.seen_awards.add(award.award)
-        index = self.problem.task_index
-        pending = self.awaiting.get(award.answers) if award.answers else None
-        if award.route:
-            self.scheduler.adopt([index[t] for t in award.route])
-        elif pending is not None and pending[2]:  # the other half of our pair contract: our new route
-            after = [index[t] for t in pending[2]]
-            if set(after) == set(self.scheduler.route) | set(js):
-                self.scheduler.adopt(after)
-            else:  # pragma: no cover - locked, its route cannot have changed meanwhile
-                for j in js:
-                    self.scheduler.add(j)
-        elif award.exchange:
-            self.scheduler.exchange(index[award.exchange[0]], js[0])
+        if self._take_exchange(award, js):
+            pass
         elif award.bundle:
             self.scheduler.add_bundle(js)
         else:
@@ -413,43 +364,3 @@ class RoboTrader(MarketTrader):
             self.clean = False
             self.local_changes += 1
         self.observer.on_change(self, "sold", award)
-
-    def _best_pair(self, rec: AuctionRecord) -> PairSale | None:
-        """The most profitable pair proposal in ``rec``, its own side priced exactly now."""
-        index, ids = self.problem.task_index, [t.id for t in self.problem.tasks]
-        held = tuple(ids[t] for t in self.scheduler.route)
-        base = self.scheduler.cost()
-        side: dict[tuple[str, ...], float] = {}
-        for bid in rec.bids.values():
-            for new_a, _, _ in bid.pairs:
-                if new_a not in side and all(t in index for t in new_a):
-                    side[new_a] = self.scheduler.order_cost([index[t] for t in new_a]) - base
-        return best_pair(rec.bids, held, side)
-
-    def _sell_pair(self, rec: AuctionRecord, pair: PairSale) -> Award:
-        """Commit a pair sale (:mod:`marsmarket.market.pairs`): splice what is sold out and wait for what
-        comes back, or, if nothing does, take the new route at once."""
-        buyer, sold, back, mine, theirs, price, _ = pair
-        index, ids = self.problem.task_index, [t.id for t in self.problem.tasks]
-        before = tuple(ids[t] for t in self.scheduler.route)
-        if back:
-            for t in sold:
-                self.scheduler.release(index[t])  # not re-optimised until the rest of the contract is here
-        else:
-            self.scheduler.adopt([index[t] for t in mine])
-        award = self.send_award(rec, buyer, sold[0], price, sold[1:], exchange=back, route=theirs)
-        if back:
-            self.awaiting[award.award] = (buyer, back, mine, before)
-        return award
-
-    def _best_swap(self, rec: AuctionRecord) -> tuple[str, str, str, float, float] | None:
-        """The most profitable swap offered in ``rec``, its own side priced exactly now."""
-        index = self.problem.task_index
-        held = {t for t in rec.offered if index[t] in set(self.scheduler.route)}
-        side: dict[tuple[str, str], float] = {}
-        for bid in rec.bids.values():
-            for task, give, _ in bid.swaps:
-                if task in held and give in index and (task, give) not in side:
-                    cost = self.scheduler.exchange_costs(index[task], np.array([index[give]]))
-                    side[task, give] = float(cost[0])
-        return best_swap(rec.bids, held, side)
