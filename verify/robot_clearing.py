@@ -65,7 +65,7 @@ class RobotClearingChecks:
         k = p.rover_index[seller]
         for a in rec.awards:
             self.stats["trades"] += 1
-            self.stats["bundle_trades"] += bool(a.bundle)
+            self.stats["bundle_trades"] += bool(a.bundle) and not a.route
             js = [p.task_index[t] for t in a.tasks]
             after = tuple(session.traders[seller].scheduler.route)  # type: ignore[attr-defined]
             if a.route:  # a pair contract: the seller's side recomputed, the buyer's as it proposed it

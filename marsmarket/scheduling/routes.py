@@ -214,7 +214,7 @@ def _best(m: np.ndarray, q: np.ndarray, g: int) -> np.ndarray | None:
     rows, cols, desc = _gap_moves(q.size - 2, g)
     if rows.shape[1] == 0:
         return None
-    gains = _SIGNS @ m[q[rows], q[cols]]
+    gains = _SIGNS @ m.ravel().take(q.take(rows) * m.shape[1] + q.take(cols))  # m[q[rows], q[cols]], 2x faster
     a = int(gains.argmax())
     return desc[:, a] if gains[a] > _TOL else None
 
