@@ -23,7 +23,7 @@ time of each is kept (the machine may be shared); the ratio is the median
 over seeds of variant / paper on the same seed (the median wall time is
 printed too).
 Faults: seeded runs under 30 % loss + 30 % duplication + reordering with
-the invariant monitor (every task held once, bundles and swaps all or
+the invariant monitor (every task held once, bundles, swaps and pairs all or
 nothing, every contract lowering the real cost by more than epsilon).  Tiny:
 the share of runs that reach the brute-force optimum.  Neighbourhoods: at
 the paper's OTnorm MAPA 1 outcome, the best gain of any single move, swap,
