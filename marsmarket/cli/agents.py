@@ -27,6 +27,7 @@ def register(sub: Any) -> None:
     p.add_argument("--timeout", type=pos_seconds, default=3600.0, help="the whole run may take this long, s")
     p.add_argument("--events-fd", type=int_type(low=0), default=None, help=argparse.SUPPRESS)
     p.add_argument("--hold", default=None, help=argparse.SUPPRESS)  # the fleet driver's: no end while it exists
+    p.add_argument("--returning", default=None, help=argparse.SUPPRESS)  # the driver's: a rover is due back
     add_network_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=cmd_optrader)
@@ -105,6 +106,7 @@ def cmd_optrader(args: argparse.Namespace) -> int:
     options = OpOptions(
         mode=args.mode, mapa=args.mapa, seed=args.seed, config=network_config(args), mission=fleet_mission(args),
         scale=args.speed, join_timeout=args.join_timeout, timeout=args.timeout, hold=args.hold,
+        returning=args.returning,
     )  # fmt: skip
     events = None
     if args.events_fd is not None:
@@ -118,6 +120,10 @@ def cmd_optrader(args: argparse.Namespace) -> int:
             spec = _node_spec(args, OPTRADER, problem, "router", listen=[args.listen])
         else:
             spec = _node_spec(args, OPTRADER, problem, "client", connect=[args.connect])
+        for r in problem.rovers:  # a rover the team file does not list could never join: it would wait for it
+            if r.id not in spec.team:
+                raise InputError(f"has no member {r.id!r}, a rover of the scenario (a team of another scenario?)",
+                                 field="members", file=spec.team_file)  # fmt: skip
         result = run_optrader(spec, options)
     finally:
         if events is not None:

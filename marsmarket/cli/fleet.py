@@ -8,7 +8,7 @@ import tempfile
 import time
 from typing import Any
 
-from marsmarket.cli.common import add_field_options, check_files, int_type, load_problem, pos_seconds
+from marsmarket.cli.common import add_field_options, check_files, emit, int_type, load_problem, pos_seconds, say
 from marsmarket.cli.network import add_network_options, finish, fleet_mission, network_config
 
 __all__ = ["cmd_fleet", "register"]
@@ -93,7 +93,7 @@ def _check_faults(faults: list[Any], names: set[str]) -> None:
 def _check_team(team_dir: str | None, tls: str | None, rovers: list[str]) -> None:
     """Refuse a ``--team`` directory without the team file or an agent's key, or a ``--tls`` directory missing a
     file, before any process starts (each would fail on its own, and the fleet wait for it)."""
-    from marsmarket.bus.keys import TEAM_FILE, key_filename, load_private_key, load_team
+    from marsmarket.bus.keys import TEAM_FILE, key_filename, load_private_key, load_team, public_bytes
     from marsmarket.errors import InputError
     from marsmarket.market.turns import OPTRADER
 
@@ -112,11 +112,14 @@ def _check_team(team_dir: str | None, tls: str | None, rovers: list[str]) -> Non
         if agent not in team:
             raise InputError(f"has no member {agent!r} (a team of another scenario?)", field="members",
                              file=os.path.join(team_dir, TEAM_FILE))  # fmt: skip
-        load_private_key(os.path.join(team_dir, key_filename(agent)))
+        key_file = os.path.join(team_dir, key_filename(agent))
+        if public_bytes(load_private_key(key_file).public_key()) != public_bytes(team[agent]):
+            raise InputError(f"not the key {os.path.join(team_dir, TEAM_FILE)} lists for {agent!r}", file=key_file)
 
 
 def cmd_fleet(args: argparse.Namespace) -> int:
     """``marsmarket fleet``: the team as processes on loopback (or, ``--transport sim``, in this process)."""
+    from marsmarket.fleet.child import FleetError
     from marsmarket.fleet.driver import FleetSpec, parse_fault, run_fleet
     from marsmarket.io import save_scenario
 
@@ -150,5 +153,11 @@ def cmd_fleet(args: argparse.Namespace) -> int:
         spec = FleetSpec(scenario, problem, op_args, faults, team_dir=args.team, tls=args.tls,
                          timeout=args.timeout + 60.0, verbose=getattr(args, "verbose", 0) or 0,
                          attack=args.attack, execute=args.execute)  # fmt: skip
-        result = run_fleet(spec)
+        try:
+            result = run_fleet(spec)
+        except FleetError as exc:  # a process died by itself, or the run overran: one line, nothing written
+            say("error", str(exc))
+            if args.json:
+                emit(args, {"error": str(exc), "status": exc.status}, "")
+            return exc.status
     return finish(args, result, problem)

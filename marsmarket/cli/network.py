@@ -80,8 +80,19 @@ def node_spec(args: argparse.Namespace, agent: str, problem: Problem, mode: str,
     from marsmarket.bus.keys import TEAM_FILE, load_private_key, load_team
     from marsmarket.fleet.node import NodeSpec
 
+    try:
+        key = load_private_key(args.key)
+    except InputError as exc:
+        raise InputError(exc.problem, field=exc.field or "--key", file=exc.file) from None
     team_file = args.team or os.path.join(os.path.dirname(os.path.abspath(args.key)), TEAM_FILE)
-    return NodeSpec(agent, problem, load_team(team_file), load_private_key(args.key), mode=mode, tls=args.tls,
+    if args.team is None and not os.path.exists(team_file):
+        raise InputError("file not found (the team file beside --key; or give --team)", field="--team",
+                         file=team_file)  # fmt: skip
+    try:
+        team = load_team(team_file)
+    except InputError as exc:
+        raise InputError(exc.problem, field=exc.field or "--team", file=exc.file) from None
+    return NodeSpec(agent, problem, team, key, mode=mode, tls=args.tls, key_file=args.key, team_file=team_file,
                     **where)  # fmt: skip
 
 
@@ -117,10 +128,37 @@ def finish(args: argparse.Namespace, result: dict[str, Any], problem: Problem) -
         verdict = "success" if ok else "MISSION FAILED"
         text.append(f"  executed {n} tasks, {lost} lost, {unfinished} unfinished, deaths {deaths or 'none'}; {verdict}")
         status = status or (0 if ok else 1)
+    stopped = result.get("stopped", "done")
+    if stopped != "done":  # the OpTrader ended the run before its end: a failed run, with what was left undone
+        result["undone"] = undone = _undone(result, problem)
+        why = STOPPED.get(stopped, stopped)
+        text.append(f"  stopped early ({why}): {len(undone)} tasks left undone{': ' if undone else ''}"
+                    f"{', '.join(undone)}")  # fmt: skip
+        status = status or 1
     if args.trace:
         _write_trace(args.trace, events, result, problem)
     emit(args, result, "\n".join(text))
     return status
+
+
+#: Why a networked run stopped before its end (the OpTrader's ``stopped``).
+STOPPED = {
+    "no-rovers": "no rover left: every rover's process is gone and none is due back",
+    "timeout": "--timeout",
+    "time-cap": "--max-time",
+    "stalled": "nothing could change any more",
+}
+
+
+def _undone(result: dict[str, Any], problem: Problem) -> list[str]:
+    """The tasks a run that stopped early left undone: lost or unfinished (a mission), else held by no rover."""
+    executed = result.get("executed")
+    if executed is not None:
+        left = set(executed["lost_tasks"]) | set(executed["unfinished"])
+    else:
+        held = {t for route in result["routes"].values() for t in route}
+        left = {t.id for t in problem.tasks} - held
+    return [t.id for t in problem.tasks if t.id in left]
 
 
 def _write_trace(path: str, events: list[dict[str, Any]], result: dict[str, Any], problem: Problem) -> None:

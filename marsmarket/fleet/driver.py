@@ -18,7 +18,6 @@ to kill it should the driver itself die (``PR_SET_PDEATHSIG``).
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import json
 import logging
 import os
@@ -32,17 +31,17 @@ import tempfile
 import threading
 import time
 from collections import Counter
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from marsmarket.bus.keys import TEAM_FILE, key_filename, write_team
 from marsmarket.errors import InputError
+from marsmarket.fleet.child import Child, FleetError, exit_text
 from marsmarket.formats.trace import parse_trace
 from marsmarket.market.turns import OPTRADER
 from marsmarket.problem import Problem
 
-__all__ = ["Child", "Fault", "FleetSpec", "free_port", "parse_fault", "run_fleet"]
+__all__ = ["Fault", "FleetSpec", "free_port", "parse_fault", "run_fleet"]
 
 log = logging.getLogger("marsmarket")
 
@@ -88,77 +87,6 @@ def free_port(host: str = "127.0.0.1") -> int:
         return int(s.getsockname()[1])
 
 
-def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
-    with contextlib.suppress(Exception):
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-
-
-class Child:
-    """One process the driver started, reaped with ``wait4`` (its CPU time and peak memory)."""
-
-    def __init__(self, agent: str, argv: Sequence[str], **popen: Any) -> None:
-        self.agent = agent
-        self.popen = subprocess.Popen(list(argv), preexec_fn=_die_with_parent, start_new_session=True, **popen)
-        self.pid = self.popen.pid
-        self.status: int | None = None
-        self.rusage: Any = None
-        self.paused = False
-        self.signalled: list[str] = []
-
-    def poll(self) -> bool:
-        """Whether it has exited (reaping it if so)."""
-        if self.status is not None:
-            return True
-        try:
-            pid, status, ru = os.wait4(self.pid, os.WNOHANG)
-        except ChildProcessError:
-            self.status = -1
-            return True
-        if pid == 0:
-            return False
-        self.status, self.rusage = status, ru
-        self.popen.returncode = os.waitstatus_to_exitcode(status)
-        return True
-
-    def signal(self, sig: int) -> None:
-        """Send ``sig`` to this process (if it still runs)."""
-        if not self.poll():
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(self.pid, sig)
-                self.signalled.append(signal.Signals(sig).name)
-
-    def wait(self, timeout: float) -> bool:
-        """Wait up to ``timeout`` s for it to exit."""
-        end = time.monotonic() + timeout
-        while not self.poll():
-            if time.monotonic() > end:
-                return False
-            time.sleep(0.01)
-        return True
-
-    def stop(self, grace: float = 2.0) -> None:
-        """Make sure it is gone: SIGCONT (if paused), SIGTERM, then SIGKILL; reap it."""
-        if self.poll():
-            return
-        if self.paused:
-            self.signal(signal.SIGCONT)
-        self.signal(signal.SIGTERM)
-        if not self.wait(grace):
-            self.signal(signal.SIGKILL)
-            self.wait(10.0)
-
-    def describe(self) -> dict[str, Any]:
-        """Its id, exit and resource use."""
-        out: dict[str, Any] = {"agent": self.agent, "pid": self.pid, "signals": self.signalled}
-        if self.status is not None and self.status >= 0:
-            code = os.waitstatus_to_exitcode(self.status)
-            out["exit"] = code if code >= 0 else signal.Signals(-code).name
-        if self.rusage is not None:
-            ru = self.rusage
-            out.update(cpu_user=ru.ru_utime, cpu_system=ru.ru_stime, max_rss_kb=float(ru.ru_maxrss))
-        return out
-
-
 @dataclass
 class FleetSpec:
     """What to start: the scenario file, the OpTrader's options, the faults."""
@@ -199,6 +127,8 @@ class _Fleet:
             self.team_dir = spec.team_dir
         self.port = free_port(spec.host)
         self.trace = os.path.join(tmp, "trace.jsonl")
+        self.returning = os.path.join(tmp, "returning")
+        self.awaited: set[str] = set()  # restarted rovers the OpTrader has not yet seen join
         # -P: the agents are this installation's, never a ``marsmarket`` folder in the working directory
         self.python = [sys.executable, "-P", "-m", "marsmarket"]
         self.common = ["--scenario", spec.scenario, "--team", os.path.join(self.team_dir, TEAM_FILE)]
@@ -226,11 +156,14 @@ class _Fleet:
     def run(self) -> dict[str, Any]:
         spec = self.spec
         started = time.perf_counter()
+        pending = sorted(self._steps(), key=lambda s: s[0])
+        self._returning(pending)
         r_fd, w_fd = os.pipe()
         try:
             argv = [*self.python, "optrader", *self.common, "--listen", f"tcp/{spec.host}:{self.port}",
                     "--key", os.path.join(self.team_dir, key_filename(OPTRADER)), "--events-fd", str(w_fd),
-                    "--trace", self.trace, *spec.op_args, "--json", *self.quiet]  # fmt: skip
+                    "--trace", self.trace, "--returning", self.returning, *spec.op_args, "--json",
+                    *self.quiet]  # fmt: skip
             if self.hold is not None:
                 with open(self.hold, "w"):
                     pass
@@ -246,11 +179,11 @@ class _Fleet:
             self.start_rover(r.id)
         events = os.fdopen(r_fd, "r", buffering=1)
         epoch = scale = None
-        pending = sorted(self._steps(), key=lambda s: s[0])
+        ending = False  # the OpTrader has decided the run's end: the rovers leave, by themselves
         deadline = time.monotonic() + spec.timeout
         while not op.poll():
             if time.monotonic() > deadline:
-                raise TimeoutError(f"the fleet did not finish within {spec.timeout:g} s")
+                raise FleetError(f"the run did not finish within {spec.timeout:g} s (--timeout)")
             ready, _, _ = select.select([events], [], [], 0.02)
             if ready:
                 line = events.readline()
@@ -261,20 +194,29 @@ class _Fleet:
                         if spec.attack and self._attacker is None:
                             self._attacker = threading.Thread(target=self._attack, daemon=True)
                             self._attacker.start()
-            if epoch is None or scale is None:
+                    ending = ending or ev.get("event") == "end"
+                    if ev.get("event") == "here" and ev.get("agent") in self.awaited:
+                        self.awaited.discard(ev["agent"])  # a restarted rover has joined
+                        self._returning(pending)
+            now = None if epoch is None or scale is None else (time.time() - epoch) * scale
+            if not ending:
+                self._check_rovers(now)
+            if now is None:
                 continue
-            now = (time.time() - epoch) * scale
             while pending and pending[0][0] <= now:
                 _, what, fault = pending.pop(0)
                 self._apply(what, fault, now)
+                self._returning(pending)
         events.close()
         reader.join(timeout=10.0)
         if self._attacker is not None:
             self._attacker.join(timeout=10.0)
         text = b"".join(out).decode("utf-8", "replace").strip().splitlines()
         if op.status is None or os.waitstatus_to_exitcode(op.status) not in (0, 1) or not text:
-            raise RuntimeError(f"the OpTrader's process failed ({op.describe().get('exit')})")
+            raise self._died(op, None if epoch is None or scale is None else (time.time() - epoch) * scale)
         result: dict[str, Any] = json.loads(text[-1])
+        if "error" in result:  # its own error object (--json): it failed, and said why on standard error too
+            raise self._died(op, None if epoch is None or scale is None else (time.time() - epoch) * scale)
         with open(self.trace, encoding="utf-8") as fh:  # the OpTrader's trace file: header, events, end record
             result["trace"] = [dict(e) for e in parse_trace(fh.read().splitlines(), self.trace).events]
         for c in self.children:
@@ -288,6 +230,32 @@ class _Fleet:
             result["attack"] = self._attack_report(result)
         self._merge_processes(result)
         return result
+
+    def _died(self, child: Child, now: float | None) -> FleetError:
+        """The error of a process that died by itself: who, how, when, and its last line on standard error."""
+        who = "the OpTrader" if child.agent == OPTRADER else f"rover {child.agent}"
+        how = exit_text(child.status) if child.status is not None and child.status >= 0 else "failed"
+        when = "at start-up" if now is None or now <= 0.0 else f"at mission time {now:.1f} s"
+        words = child.last_words()
+        code = os.waitstatus_to_exitcode(child.status) if child.status is not None and child.status >= 0 else 1
+        return FleetError(f"{who} {how} {when}" + (f": {words}" if words else ""), status=2 if code == 2 else 1)
+
+    def _check_rovers(self, now: float | None) -> None:
+        """A rover's process that died by itself (not by a ``--kill``) ends the run: the others are stopped."""
+        for child in self.rovers.values():
+            if child.failed():
+                raise self._died(child, now)
+
+    def _returning(self, pending: list[tuple[float, str, Fault]]) -> None:
+        """The OpTrader's ``--returning`` file exists while a rover is due back (a restart or a pause's end to
+        come, a restarted process not yet joined)."""
+        if self.awaited or any(what in ("restart", "continue") for _, what, _ in pending):
+            if not os.path.exists(self.returning):
+                with open(self.returning, "w"):
+                    pass
+        else:
+            with contextlib.suppress(FileNotFoundError):
+                os.remove(self.returning)
 
     def _attack(self) -> None:
         """The security check: a hostile client floods every agent's names, then lets the run end."""
@@ -376,6 +344,7 @@ class _Fleet:
                 log.warning("--restart %s@%g: its process still runs; not restarted", fault.rover, fault.at)
                 return
             self.start_rover(fault.rover)
+            self.awaited.add(fault.rover)
         elif child is None or child.poll():
             return
         elif what == "kill":
@@ -404,6 +373,7 @@ class _Fleet:
                 c.signal(signal.SIGCONT)
                 c.paused = False
             if not c.poll():
+                c.mute()
                 c.signal(signal.SIGTERM)
         for c in self.children:
             c.stop()

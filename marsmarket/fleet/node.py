@@ -58,14 +58,29 @@ class NodeSpec:
     tls: str | None = None
     namespace: str = "marsmarket"
     connect_timeout: float = 30.0
+    key_file: str | None = None  # where the key and the team were read from (named in errors)
+    team_file: str | None = None
 
     def check(self) -> None:
-        """The agent is in the team file and its key is the one the team file lists."""
+        """The agent is in the team file and its key is the one the team file lists.
+
+        Examples
+        --------
+        >>> from marsmarket.bus.keys import Ed25519PrivateKey
+        >>> from marsmarket.problem import Problem, Rover, Task
+        >>> p = Problem([Rover("r1", 0, 0)], [Task("a", 1, 1)])
+        >>> NodeSpec("r2", p, {}, Ed25519PrivateKey.generate(), team_file="team/team.json").check()
+        Traceback (most recent call last):
+            ...
+        marsmarket.errors.InputError: team/team.json: members: has no member 'r2' (a team of another scenario?)
+        """
         listed = self.team.get(self.agent)
         if listed is None:
-            raise InputError(f"agent {self.agent!r} is not in the team file", field="--team")
+            raise InputError(f"has no member {self.agent!r} (a team of another scenario?)", field="members",
+                             file=self.team_file or "the team file")  # fmt: skip
         if public_bytes(listed) != public_bytes(self.key.public_key()):
-            raise InputError(f"this key is not the one the team file lists for {self.agent!r}", field="--key")
+            raise InputError(f"not the key {self.team_file or 'the team file'} lists for {self.agent!r}",
+                             field="--key", file=self.key_file)  # fmt: skip
 
 
 class StreamTrace(Trace):

@@ -55,6 +55,7 @@ class OpOptions:
     finish_timeout: float = 5.0  # wall seconds to collect the rovers' reports
     events: IO[str] | None = None  # JSON lines for a driver: start, quiescent, end
     hold: str | None = None  # a driver's file: while it exists, the run does not end (a security check runs)
+    returning: str | None = None  # a driver's file: while it exists, a rover is due back (a restart, a pause's end)
 
 
 class OpNode(Node):
@@ -75,6 +76,7 @@ class OpNode(Node):
         self.stopped = "done"
         self.quiet_at: float | None = None
         self._still_since: float | None = None
+        self._empty_since: float | None = None
         self.bus.register(control_name(OPTRADER), self._control)
         self.bus.watch_alive(self._alive)
         self.announce()
@@ -90,8 +92,7 @@ class OpNode(Node):
         self.presence.update(agent, here, self.clock.now if self.op is not None else 0.0)
         if here and agent in self.ready and agent in self.start_msg:
             self.ready.discard(agent)  # a new process of a rover we knew: start it again
-        if not here:
-            self._event("gone", agent=agent, t=self.clock.now if self.op is not None else None)
+        self._event("here" if here else "gone", agent=agent, t=self.clock.now if self.op is not None else None)
 
     def _control(self, env: Envelope) -> None:
         msg, who = env.message, env.sender.removeprefix("ctl/")
@@ -170,8 +171,8 @@ class OpNode(Node):
         if self.quiet_at is None and self.watcher.first_quiet is not None:
             self.quiet_at = self.watcher.first_quiet["t"]
             self._event("quiescent", t=self.quiet_at)
-        if self.phase in ("market", "mission") and not self._live() and not self._may_return():
-            self.stopped, self.phase = "no-rovers", "finish"  # every rover dead: nothing can happen
+        if self.phase in ("market", "mission") and self._deserted(now):
+            self.stopped, self.phase = "no-rovers", "finish"  # no rover left: nothing can happen
         elif self.phase == "market" and self._market_settled():
             self.phase = "finish"
         elif self.phase == "mission" and self.quiet_at is not None:
@@ -189,6 +190,20 @@ class OpNode(Node):
             self._finish_round(time.monotonic() + self.options.finish_timeout)
             return
         self.clock.call_later(0.1 * self.clock.scale, self._check)
+
+    def _deserted(self, now: float) -> bool:
+        """No rover is left to act: none is present (its liveliness token) and none is due back (the driver's
+        ``returning`` file), since every rover was declared dead or for longer than the heartbeat timeout (the
+        OpTrader declares no one dead while it hears no one, as if its own radio were off)."""
+        returning = self.options.returning is not None and os.path.exists(self.options.returning)
+        if returning or any(r in self.presence.present for r in self.robots):
+            self._empty_since = None
+            return False
+        if not self._live():
+            return True
+        if self._empty_since is None:
+            self._empty_since = now
+        return now - self._empty_since > self.options.mission.heartbeat_timeout
 
     def _stalled(self, now: float) -> bool:
         """Nothing can change any more (the in-process mission's rule): every live rover has nothing in

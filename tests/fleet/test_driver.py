@@ -12,6 +12,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -216,3 +217,62 @@ def test_swap_contracts_end_with_the_sim_plan_over_zenoh(capsys: pytest.CaptureF
     _, paper = _json(capsys, "run", *argv[:-2])
     assert fleet["routes"] == sim["routes"] != paper["routes"] and fleet["rejected_messages"] == 0
     _gone(fleet)
+
+
+FAST = ["--rocks", "4", "--rovers", "2", "--auction-seconds", "0.1", "--speed", "20", "--timeout", "120"]
+
+
+def _started_under(folder: Path) -> list[int]:
+    """The live processes whose command line names ``folder`` (the agents of a run whose files are there)."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit() and int(entry) != os.getpid():
+            try:
+                with open(f"/proc/{entry}/cmdline", "rb") as fh:
+                    if str(folder).encode() in fh.read() and _alive(int(entry)):
+                        pids.append(int(entry))
+            except OSError:  # gone meanwhile
+                continue
+    return pids
+
+
+def test_a_rover_that_dies_at_start_up_ends_the_run_naming_it(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Rover r2's process cannot import Zenoh and exits at once: the fleet stops at once with one line naming r2
+    and its own last line, the status of a failed run, no --trace written and none of its processes left."""
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "sitecustomize.py").write_text(
+        'import sys\nif sys.argv[1:3] == ["rover", "r2"]:\n    sys.modules["zenoh"] = None\n'
+    )
+    monkeypatch.setenv("PYTHONPATH", str(site))
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # the agents' files, named on their command lines
+    trace = tmp_path / "fleet.jsonl"
+    code = main(["fleet", *FAST, "--trace", str(trace), "--json", "-q"])
+    captured = capsys.readouterr()
+    assert code == 1 and json.loads(captured.out) == {"error": json.loads(captured.out)["error"], "status": 1}
+    mine = [line for line in captured.err.splitlines() if "fleet:" in line]
+    assert mine == [
+        "marsmarket: error: fleet: rover r2 exited with status 1 at start-up: internal error: ModuleNotFoundError: "
+        "import of zenoh halted; None in sys.modules (--debug shows the traceback)"
+    ]
+    assert not trace.exists() and "Traceback" not in captured.err
+    assert _started_under(tmp_path) == []
+
+
+@pytest.mark.parametrize(("restart", "code"), [([], 1), (["--restart", "r2@40"], 0)])
+def test_with_every_rover_killed_the_run_ends_unless_one_is_due_back(
+    capsys: pytest.CaptureFixture[str], restart: list[str], code: int
+) -> None:
+    """Every rover SIGKILLed: the run ends failed (stopped no-rovers, every task undone) instead of auctioning to
+    --timeout; a --restart still to come keeps it waiting, and the restarted rover then does every task."""
+    status, out = _json(capsys, "fleet", *FAST, "--seed", "1", "--kill", "r1@0.2", "--kill", "r2@0.2", *restart)
+    assert status == code
+    if restart:
+        assert out["quiescent"] and out["stopped"] == "done" and out["routes"]["r1"] == []
+        _held_once(out, 4)
+    else:
+        assert out["stopped"] == "no-rovers" and not out["quiescent"]
+        assert out["undone"] == [f"rock-{i:02d}" for i in range(1, 5)]
+    _gone(out)
