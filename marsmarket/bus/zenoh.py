@@ -124,14 +124,17 @@ def session_config(
 
 
 def open_session(config: zenoh.Config, timeout: float = 10.0) -> zenoh.Session:
-    """Open a Zenoh session, retrying while the router it connects to is not up yet (up to ``timeout`` s)."""
+    """Open a Zenoh session, retrying while the router it connects to is not up yet (up to ``timeout`` s).
+
+    A session that only listens is not retried: a port in use is said at once."""
     end = time.monotonic() + timeout
     delay = 0.05
+    connects = bool(json.loads(config.get_json("connect/endpoints") or "[]"))
     while True:
         try:
             return zenoh.open(config)
         except zenoh.ZError as exc:
-            if time.monotonic() + delay > end:
+            if not connects or time.monotonic() + delay > end:
                 why = " ".join(str(exc).split()).split(" at /")[0]  # without the Rust source location
                 where = ", ".join(
                     config.get_json("connect/endpoints") and json.loads(config.get_json("connect/endpoints"))

@@ -12,8 +12,11 @@ from marsmarket.problem import Problem
 
 __all__ = ["add_network_options", "add_node_options", "finish", "fleet_mission", "network_config", "node_spec"]
 
-#: The networked bus's one-way latency estimate on loopback (s): measured p99 round trips are ~1 ms.
+#: The networked bus's one-way latency estimate on loopback (wall-clock s): measured p99 round trips are ~1 ms.
 LATENCY = 0.002
+
+#: The shortest heartbeat period a rover may be given (wall-clock s): shorter, its loop does nothing else.
+MIN_HEARTBEAT = 0.001
 
 
 def add_network_options(p: argparse.ArgumentParser) -> None:
@@ -50,19 +53,28 @@ def add_node_options(p: argparse.ArgumentParser) -> None:
 
 
 def network_config(args: argparse.Namespace) -> Any:
-    """The market's configuration for a networked team (its latency: :data:`LATENCY`)."""
+    """The market's configuration for a networked team (its latency: :data:`LATENCY` of wall-clock time, that is
+    ``LATENCY * --speed`` mission seconds: an auction must outlast a message's round trip at that speed)."""
     from marsmarket.market.modes import MarketConfig
     from marsmarket.scheduling.scheduler import SchedulerSpec
     from marsmarket.scheduling.whistling import WhistlingParams
 
     spec = SchedulerSpec(args.scheduler, WhistlingParams(iterations=args.iterations))
+    latency = LATENCY * args.speed
     try:
-        return MarketConfig(epsilon=args.epsilon, auction_seconds=args.auction_seconds, latency=LATENCY,
-                            ack_timeout=args.ack_timeout, token_tries=args.token_tries, scheduler=spec,
-                            sync=args.sync, clearing=args.clearing, contracts=args.contracts,
-                            pricing=args.pricing)  # fmt: skip
+        config = MarketConfig(epsilon=args.epsilon, auction_seconds=args.auction_seconds, latency=latency,
+                              ack_timeout=args.ack_timeout, token_tries=args.token_tries, scheduler=spec,
+                              sync=args.sync, clearing=args.clearing, contracts=args.contracts,
+                              pricing=args.pricing)  # fmt: skip
     except InputError as exc:
-        raise InputError(exc.problem, field=f"--{(exc.field or 'arguments').replace('_', '-')}") from None
+        problem = exc.problem
+        if exc.field == "auction_seconds" and args.speed != 1.0:
+            problem += f" (a message takes about {LATENCY:g} s of wall time, {latency:g} s at --speed {args.speed:g})"
+        raise InputError(problem, field=f"--{(exc.field or 'arguments').replace('_', '-')}") from None
+    if args.ack_timeout <= 2 * latency:  # every award and token would be sent again before its answer can come
+        raise InputError(f"must be more than a message's round trip ({2 * latency:g} s at --speed {args.speed:g}), "
+                         f"got {args.ack_timeout:g}", field="--ack-timeout")  # fmt: skip
+    return config
 
 
 def fleet_mission(args: argparse.Namespace) -> Any:
@@ -71,6 +83,10 @@ def fleet_mission(args: argparse.Namespace) -> Any:
 
     if not args.heartbeat_timeout > 2 * args.heartbeat_period:
         raise InputError("must be more than two heartbeat periods", field="--heartbeat-timeout")
+    if args.heartbeat_period < MIN_HEARTBEAT * args.speed:
+        least = MIN_HEARTBEAT * args.speed
+        raise InputError(f"must be at least {MIN_HEARTBEAT:g} s of wall time ({least:g} s at --speed {args.speed:g}), "
+                         f"got {args.heartbeat_period:g}", field="--heartbeat-period")  # fmt: skip
     return FleetMission(execute=args.execute, obstacles=args.obstacles, heartbeat_period=args.heartbeat_period,
                         heartbeat_timeout=args.heartbeat_timeout, max_time=args.max_time)  # fmt: skip
 

@@ -200,7 +200,7 @@ class _Fleet:
                         self._returning(pending)
             now = None if epoch is None or scale is None else (time.time() - epoch) * scale
             if not ending:
-                self._check_rovers(now)
+                self._check_rovers(op, now)
             if now is None:
                 continue
             while pending and pending[0][0] <= now:
@@ -240,10 +240,11 @@ class _Fleet:
         code = os.waitstatus_to_exitcode(child.status) if child.status is not None and child.status >= 0 else 1
         return FleetError(f"{who} {how} {when}" + (f": {words}" if words else ""), status=2 if code == 2 else 1)
 
-    def _check_rovers(self, now: float | None) -> None:
-        """A rover's process that died by itself (not by a ``--kill``) ends the run: the others are stopped."""
+    def _check_rovers(self, op: Child, now: float | None) -> None:
+        """A rover's process that died by itself (not by a ``--kill``) ends the run: the others are stopped
+        (unless the OpTrader, ending, let it go: it then exits within a moment, with the run's result)."""
         for child in self.rovers.values():
-            if child.failed():
+            if child.failed() and not op.wait(1.0):
                 raise self._died(child, now)
 
     def _returning(self, pending: list[tuple[float, str, Fault]]) -> None:

@@ -249,6 +249,7 @@ class OpNode(Node):
             opened = time.perf_counter()
             if not self.clock.run(until=lambda: self.phase == "done", timeout=self.options.timeout):
                 self.stopped = "timeout"
+                self._event("end", t=self.clock.now, stopped=self.stopped)  # the rovers leave when it closes
             op = self.op
             assert op is not None
             mine = final_state(self, op, {"pid": os.getpid()})

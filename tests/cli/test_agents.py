@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -82,3 +83,49 @@ def test_keys_refuses_a_team_too_large_naming_itself(tmp_path: Path, capsys: pyt
     err = capsys.readouterr().err
     assert err == "marsmarket: error: --rovers: 1000000000 rovers is more than `keys` supports (100 rovers)\n"
     assert not (tmp_path / "team").exists()
+
+
+def test_a_rover_s_key_and_team_errors_name_their_file_and_field(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A missing key, no team file beside the key, a rover the team lacks, another rover's key: one line naming the
+    file and the field that is wrong, status 2, before any connection."""
+    team = tmp_path / "team"
+    assert main(["keys", str(team), "--scenario", "mars", *FIELD, "-q"]) == 0
+    lone = tmp_path / "lone" / "rover-r1.key"
+    lone.parent.mkdir()
+    lone.write_bytes((team / "rover-r1.key").read_bytes())
+    lone.chmod(0o600)
+    listed = team / "team.json"
+    cases = [
+        ("r1", ["--key", str(tmp_path / "MISSING")], f"{tmp_path / 'MISSING'}: --key: file not found"),
+        ("r1", ["--key", str(lone)], f"{lone.parent / 'team.json'}: --team: file not found"),
+        ("r1", ["--key", str(team / "rover-r1.key"), "--team", str(team / "rover-r1.key")],
+         f"{team / 'rover-r1.key'}: --team: not a JSON team file"),
+        ("r2", ["--key", str(team / "rover-r1.key")], f"{team / 'rover-r1.key'}: --key: not the key {listed} lists"),
+    ]  # fmt: skip
+    for rover, argv, message in cases:
+        code = main(["rover", rover, "--scenario", "mars", *FIELD, "--connect", "tcp/127.0.0.1:1", *argv])
+        err = capsys.readouterr().err
+        assert code == 2 and message in err and len(err.strip().splitlines()) == 1, err
+    more = ["--rocks", "3", "--rovers", "3"]  # a third rover, whom the team of two does not list
+    code = main(["rover", "r3", "--scenario", "mars", *more, "--connect", "tcp/127.0.0.1:1",
+                 "--key", str(team / "rover-r1.key")])  # fmt: skip
+    assert code == 2 and f"{listed}: members: has no member 'r3'" in capsys.readouterr().err
+    code = main(["optrader", "--scenario", "mars", *more, "--listen", "tcp/127.0.0.1:1",
+                 "--key", str(team / "optrader.key")])  # fmt: skip
+    assert code == 2 and f"{listed}: members: has no member 'r3'" in capsys.readouterr().err
+
+
+def test_an_optrader_on_a_port_in_use_says_so(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--listen on a port another process listens on: one line saying the address is in use, status 2."""
+    team = tmp_path / "team"
+    assert main(["keys", str(team), "--scenario", "mars", *FIELD, "-q"]) == 0
+    with socket.socket() as held:
+        held.bind(("127.0.0.1", 0))
+        held.listen()
+        port = held.getsockname()[1]
+        code = main(["optrader", "--scenario", "mars", *FIELD, "--listen", f"tcp/127.0.0.1:{port}",
+                     "--key", str(team / "optrader.key")])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and "Address already in use" in err and len(err.strip().splitlines()) == 1

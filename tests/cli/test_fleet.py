@@ -46,3 +46,36 @@ def test_a_bad_team_or_tls_directory_exits_2_before_starting(
         assert main([*FIELD, *argv]) == 2
         err = capsys.readouterr().err
         assert message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--speed", "1000"], "--auction-seconds: must be more than twice the message latency (4 s), got 0.2"),
+        (["--heartbeat-period", "1e-9", "--heartbeat-timeout", "1"], "--heartbeat-period: must be at least 0.001 s"),
+        (["--ack-timeout", "1e-9"], "--ack-timeout: must be more than a message's round trip (0.004 s"),
+        (["--timeout", "0"], "--timeout: must be a number in (0, 1e7], got 0"),
+        (["--timeout", "-5"], "--timeout: must be a number in (0, 1e7], got -5"),
+        (["--speed", "nan"], "--speed: must be a finite number"),
+    ],
+)
+def test_timings_no_process_could_keep_exit_2(
+    capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
+    """An auction or an ack timeout shorter than a message's trip at --speed, a heartbeat flood, a --timeout of 0:
+    one line naming the option, status 2, before any process starts."""
+    assert main([*FIELD, *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and len(err.strip().splitlines()) <= 2
+
+
+def test_a_team_directory_with_another_agent_s_key_exits_2_before_starting(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """rover-r2.key holding r1's key: the fleet names that key file (status 2) instead of starting a doomed r2."""
+    team = tmp_path / "team"
+    assert main(["keys", str(team), "--rocks", "3", "--rovers", "2", "-q"]) == 0
+    (team / "rover-r2.key").write_bytes((team / "rover-r1.key").read_bytes())
+    assert main([*FIELD, "--team", str(team)]) == 2
+    err = capsys.readouterr().err
+    assert f"{team / 'rover-r2.key'}: not the key {team / 'team.json'} lists for 'r2'" in err
