@@ -68,7 +68,10 @@ class RoverNode(Node):
         if spec.agent not in spec.problem.rover_index:
             raise InputError(f"no rover {spec.agent!r} in the scenario", field="ROVER_ID")
         journal = Journal(options.journal, codec()) if options.journal else None
-        record = journal.load() if journal is not None else None  # a corrupt one is refused before joining
+        try:
+            record = journal.load() if journal is not None else None  # a corrupt one is refused before joining
+        except InputError as exc:
+            raise InputError(exc.problem, field=exc.field or "--journal", file=exc.file) from None
         if record is not None and record.agent != spec.agent:
             raise InputError(f"is the journal of {record.agent!r}, not of {spec.agent!r}", field="--journal",
                              file=options.journal)  # fmt: skip

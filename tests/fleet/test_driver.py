@@ -276,3 +276,34 @@ def test_with_every_rover_killed_the_run_ends_unless_one_is_due_back(
         assert out["stopped"] == "no-rovers" and not out["quiescent"]
         assert out["undone"] == [f"rock-{i:02d}" for i in range(1, 5)]
     _gone(out)
+
+
+def test_a_rover_killed_by_someone_else_ends_the_run_naming_it(tmp_path: Path) -> None:
+    """Rover r2's process SIGKILLed by another process than the fleet (no --kill): the fleet stops every process and
+    exits 1 with one line saying r2 was killed by SIGKILL while the mission ran."""
+    argv = [sys.executable, "-m", "marsmarket", "fleet", "--rocks", "4", "--rovers", "2", "--execute", "-q"]
+    fleet = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=tmp_path)
+    try:
+        kids: set[int] = set()
+        for _ in range(600):  # until the OpTrader and the two rovers run (at most a minute)
+            kids = _children(fleet.pid)
+            if len(kids) == 3:
+                break
+            time.sleep(0.1)
+        r2 = [k for k in kids if b"\0rover\0r2\0" in Path(f"/proc/{k}/cmdline").read_bytes()]
+        assert len(r2) == 1
+        time.sleep(3.0)  # the market opens (its events show the mission time of the death)
+        os.kill(r2[0], signal.SIGKILL)
+        _, err = fleet.communicate(timeout=60)
+        lines = err.decode().strip().splitlines()
+        assert fleet.returncode == 1 and len(lines) == 1, lines
+        assert lines[0].startswith("marsmarket: error: fleet: rover r2 was killed by SIGKILL at ")
+        for _ in range(100):
+            if not any(_alive(k) for k in kids):
+                break
+            time.sleep(0.1)
+        assert not [k for k in kids if _alive(k)]
+    finally:
+        if fleet.poll() is None:
+            fleet.kill()
+            fleet.wait()

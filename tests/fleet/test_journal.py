@@ -37,3 +37,16 @@ def test_a_rover_given_another_rovers_journal_exits_2(tmp_path: Path, capsys: py
     err = capsys.readouterr().err
     assert "is the journal of 'r2', not of 'r1'" in err and len(err.strip().splitlines()) == 1
     assert path.read_bytes() == before
+
+
+def test_a_corrupt_journal_is_named_with_its_option(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """rover --journal FILE holding garbage: one line naming the file and --journal, status 2, the file untouched."""
+    assert main(["keys", str(tmp_path / "t"), "--rocks", "3", "--rovers", "2", "-q"]) == 0
+    path = tmp_path / "j.json"
+    path.write_text("garbage\n")
+    argv = ["rover", "r1", "--scenario", "mars", "--rocks", "3", "--rovers", "2", "--key",
+            str(tmp_path / "t" / "rover-r1.key"), "--connect", "tcp/127.0.0.1:9", "--journal", str(path)]  # fmt: skip
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err == f"marsmarket: error: {path}: --journal: not a marsmarket journal (or a corrupt one)\n"
+    assert path.read_text() == "garbage\n"
