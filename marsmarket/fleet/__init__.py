@@ -8,5 +8,6 @@
 * :mod:`~marsmarket.fleet.body`: a rover's own pymunk body in a mission;
 * :mod:`~marsmarket.fleet.report`: the run's result from the agents' final states;
 * :mod:`~marsmarket.fleet.router`: ``marsmarket router``, a team's Zenoh router as a process of its own;
-* :mod:`~marsmarket.fleet.driver`: ``marsmarket fleet``, the team on loopback with real kills and pauses.
+* :mod:`~marsmarket.fleet.driver`: ``marsmarket fleet``, the team on loopback with real kills and pauses;
+* :mod:`~marsmarket.fleet.child`: one process the driver started (reaped, its standard error relayed).
 """

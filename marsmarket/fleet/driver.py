@@ -12,7 +12,11 @@ memory, exit status, from ``wait4``).
 Every process it started is stopped by its id when the run ends, also on
 an error, SIGINT or SIGTERM (SIGCONT first if it is paused, then SIGTERM,
 SIGKILL after a grace period, and reaped); each child also asks the kernel
-to kill it should the driver itself die (``PR_SET_PDEATHSIG``).
+to kill it should the driver itself die (``PR_SET_PDEATHSIG``).  A child
+that dies by itself (not by a ``kill`` fault) ends the run at once
+(:class:`~marsmarket.fleet.child.FleetError`, naming it and its last line
+on standard error); the OpTrader's ``--returning`` file tells it a rover
+is due back, so a team with no rover present waits for it.
 """
 
 from __future__ import annotations
