@@ -127,10 +127,10 @@ def finish(args: argparse.Namespace, result: dict[str, Any], problem: Problem) -
     ]
     if result["transport"] == "zenoh":
         lat, msgs = result["latency"], result["messages"]
+        latency = f"p50 {lat['p50_ms']:.2f} ms, p99 {lat['p99_ms']:.2f} ms" if lat["count"] else "none measured"
         text.append(
             f"  messages {msgs['delivered']} delivered ({result['messages_per_second']:.0f}/s), "
-            f"{result['rejected_messages']} rejected; latency p50 {lat['p50_ms']:.2f} ms, p99 {lat['p99_ms']:.2f} ms; "
-            f"wall {result['wall_time']:.2f} s"
+            f"{result['rejected_messages']} rejected; latency {latency}; wall {result['wall_time']:.2f} s"
         )
     if executed is not None:
         from verify.missions import check_mission

@@ -43,13 +43,16 @@ def merge_counts(states: list[dict[str, Any]]) -> dict[str, int]:
     return out
 
 
-def latency_summary(states: list[dict[str, Any]]) -> dict[str, float]:
-    """p50 / p99 / max one-way latency (ms) over every process's sample (weighted by its deliveries).
+def latency_summary(states: list[dict[str, Any]]) -> dict[str, float | None]:
+    """p50 / p99 / max one-way latency (ms) over every process's sample (weighted by its deliveries); None (JSON
+    null) with no sample at all (a run stopped before any message was delivered).
 
     Examples
     --------
     >>> latency_summary([{"latency": [0.001, 0.002, 0.003], "latency_count": 3}])["p50_ms"]
     2.0
+    >>> latency_summary([{"latency": []}])
+    {'p50_ms': None, 'p99_ms': None, 'max_ms': None, 'count': 0}
     """
     values, weights = [], []
     for s in states:
@@ -59,7 +62,7 @@ def latency_summary(states: list[dict[str, Any]]) -> dict[str, float]:
             values += sample
             weights += [w] * len(sample)
     if not values:
-        return {"p50_ms": float("nan"), "p99_ms": float("nan"), "max_ms": float("nan"), "count": 0}
+        return {"p50_ms": None, "p99_ms": None, "max_ms": None, "count": 0}
     order = np.argsort(values)
     v = np.asarray(values)[order] * 1e3
     cw = np.cumsum(np.asarray(weights)[order])
@@ -149,7 +152,7 @@ def fleet_result(node: OpNode, mine: dict[str, Any], wall_time: float, market_wa
         awards=awards, op_awards=op.awards_made, trades=awards - op.awards_made,
         rejected=sum(s["rejected"] for s in states), rounds=max(s["rounds"] for s in states),
         turns=max(s["turns"] for s in states), quiescent=quiescent,
-        auction_time=float(quiet_at if quiet_at is not None else node.clock.now), unassigned=op.unassignable,
+        auction_time=float(quiet_at if quiet_at is not None else max(0.0, node.clock.now)), unassigned=op.unassignable,
         unallocated=() if execute else op.offerable(), pending=pending, messages=counts,
         ledger_balanced=ledger.balanced(), wall_time=market_wall,
     )  # fmt: skip
