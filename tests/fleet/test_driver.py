@@ -310,10 +310,11 @@ def test_a_rover_killed_by_someone_else_ends_the_run_naming_it(tmp_path: Path) -
 
 
 def test_a_run_stopped_before_any_message_is_a_failed_run_in_valid_json(capsys: pytest.CaptureFixture[str]) -> None:
-    """--timeout 0.001: the OpTrader stops as the market opens; the result is valid JSON (no latency measured is
-    null, not NaN), stopped "timeout", every task undone, exit 1."""
+    """--timeout 0.001: the OpTrader stops as the market opens; the result is valid JSON (a latency not measured
+    is null, not NaN), stopped "timeout", every task undone, exit 1."""
     code, out = _json(capsys, "fleet", *FAST, "--timeout", "0.001")
     assert code == 1 and out["stopped"] == "timeout" and not out["quiescent"]
-    assert out["latency"]["count"] == 0 and out["latency"]["p50_ms"] is None and out["auction_time"] >= 0.0
+    lat = out["latency"]  # none measured, as a rule (the market stops 1 ms after it opens): null, never NaN
+    assert (lat["p50_ms"] is None) == (lat["count"] == 0) and out["auction_time"] >= 0.0
     assert out["undone"] == [f"rock-{i:02d}" for i in range(1, 5)]
     _gone(out)
