@@ -132,7 +132,8 @@ class _Fleet:
         self.port = free_port(spec.host)
         self.trace = os.path.join(tmp, "trace.jsonl")
         self.returning = os.path.join(tmp, "returning")
-        self.awaited: set[str] = set()  # restarted rovers the OpTrader has not yet seen join
+        self.awaited: set[str] = set()  # restarted (or continued) rovers the OpTrader has not yet seen join again
+        self.present: set[str] = set()  # the agents the OpTrader sees present (its here / gone events)
         # -P: the agents are this installation's, never a ``marsmarket`` folder in the working directory
         self.python = [sys.executable, "-P", "-m", "marsmarket"]
         self.common = ["--scenario", spec.scenario, "--team", os.path.join(self.team_dir, TEAM_FILE)]
@@ -199,8 +200,10 @@ class _Fleet:
                             self._attacker = threading.Thread(target=self._attack, daemon=True)
                             self._attacker.start()
                     ending = ending or ev.get("event") == "end"
+                    if ev.get("event") in ("here", "gone"):
+                        (self.present.add if ev["event"] == "here" else self.present.discard)(ev.get("agent"))
                     if ev.get("event") == "here" and ev.get("agent") in self.awaited:
-                        self.awaited.discard(ev["agent"])  # a restarted rover has joined
+                        self.awaited.discard(ev["agent"])  # a restarted (or continued) rover has joined again
                         self._returning(pending)
             now = None if epoch is None or scale is None else (time.time() - epoch) * scale
             if not ending:
@@ -253,7 +256,7 @@ class _Fleet:
 
     def _returning(self, pending: list[tuple[float, str, Fault]]) -> None:
         """The OpTrader's ``--returning`` file exists while a rover is due back (a restart or a pause's end to
-        come, a restarted process not yet joined)."""
+        come, a restarted or continued process not yet joined again)."""
         if self.awaited or any(what in ("restart", "continue") for _, what, _ in pending):
             if not os.path.exists(self.returning):
                 with open(self.returning, "w"):
@@ -360,6 +363,8 @@ class _Fleet:
         elif what == "continue":
             child.signal(signal.SIGCONT)
             child.paused = False
+            if fault.rover not in self.present:  # its session lapsed while it was stopped: it reconnects
+                self.awaited.add(fault.rover)
         self.applied.append({"fault": what, "rover": fault.rover, "t": now})
 
     def _merge_processes(self, result: dict[str, Any]) -> None:

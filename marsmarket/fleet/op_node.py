@@ -249,7 +249,9 @@ class OpNode(Node):
             opened = time.perf_counter()
             if not self.clock.run(until=lambda: self.phase == "done", timeout=self.options.timeout):
                 self.stopped = "timeout"
-                self._event("end", t=self.clock.now, stopped=self.stopped)  # the rovers leave when it closes
+                self._event("end", t=self.clock.now, stopped=self.stopped)
+                for r in self.robots:  # let them go (unreported), as at the end of a run
+                    self.bus.send(control_name(OPTRADER), control_name(r), Bye(r))
             op = self.op
             assert op is not None
             mine = final_state(self, op, {"pid": os.getpid()})

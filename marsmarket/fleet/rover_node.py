@@ -59,6 +59,8 @@ class RoverOptions:
     start_timeout: float = 120.0
     status_period: float = 0.2  # wall seconds between status reports
     bye_timeout: float = 30.0  # wall seconds to wait for the coordinator's Bye after the report
+    rejoin_timeout: float = 10.0  # wall seconds the OpTrader may be out of sight (this rover's own session lapsed
+    # while it was stopped, say: Zenoh's lease is 10 s) before the rover takes it for gone
 
 
 class RoverNode(Node):
@@ -115,10 +117,17 @@ class RoverNode(Node):
         if agent == OPTRADER:
             if here:
                 self._opt_seen = True
-            elif self._opt_seen:  # the coordinator is gone: nobody will collect us
-                log.warning("%s: the OpTrader left; stopping", self.spec.agent)
-                self.status = self.status or (0 if self.reported else 1)
-                self._quit()
+            elif self._opt_seen:  # the coordinator is out of sight: gone, unless it is back within a while
+                self.clock.call_later(self.options.rejoin_timeout * self.clock.scale, self._optrader_gone)
+
+    def _optrader_gone(self) -> None:
+        if OPTRADER in self.presence.present or self.done:
+            return
+        # nobody will collect us
+        log.error("%s: the OpTrader left (out of sight for %g s); stopping", self.spec.agent,
+                  self.options.rejoin_timeout)  # fmt: skip
+        self.status = self.status or (0 if self.reported else 1)
+        self._quit()
 
     def _quit(self) -> None:
         self.done = True

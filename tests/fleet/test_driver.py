@@ -318,3 +318,14 @@ def test_a_run_stopped_before_any_message_is_a_failed_run_in_valid_json(capsys: 
     assert (lat["p50_ms"] is None) == (lat["count"] == 0) and out["auction_time"] >= 0.0
     assert out["undone"] == [f"rock-{i:02d}" for i in range(1, 5)]
     _gone(out)
+
+
+@pytest.mark.slow  # the pause must outlast Zenoh's 10 s lease: 15 wall seconds
+def test_every_rover_paused_past_its_session_s_lease_rejoins(capsys: pytest.CaptureFixture[str]) -> None:
+    """Both rovers SIGSTOPped for 15 wall seconds: their sessions lapse (no rover present), yet the OpTrader waits
+    for the pauses' ends and the rovers, continued, wait for the OpTrader to be back in sight: the market ends
+    quiescent with every task held once."""
+    code, out = _json(capsys, "fleet", *FAST, "--pause", "r1@0.2+300", "--pause", "r2@0.2+300")
+    assert code == 0 and out["quiescent"] and out["stopped"] == "done"
+    _held_once(out, 4)
+    _gone(out)
