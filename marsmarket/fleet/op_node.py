@@ -56,6 +56,7 @@ class OpOptions:
     events: IO[str] | None = None  # JSON lines for a driver: start, quiescent, end
     hold: str | None = None  # a driver's file: while it exists, the run does not end (a security check runs)
     returning: str | None = None  # a driver's file: while it exists, a rover is due back (a restart, a pause's end)
+    rejoin_timeout: float = 10.0  # wall seconds a team with no rover present waits without a driver's file
 
 
 class OpNode(Node):
@@ -192,10 +193,12 @@ class OpNode(Node):
         self.clock.call_later(0.1 * self.clock.scale, self._check)
 
     def _deserted(self, now: float) -> bool:
-        """No rover is left to act: none is present (its liveliness token) and none is due back (the driver's
-        ``returning`` file), since every rover was declared dead or for longer than the heartbeat timeout (the
-        OpTrader declares no one dead while it hears no one, as if its own radio were off)."""
-        returning = self.options.returning is not None and os.path.exists(self.options.returning)
+        """No rover is left to act: none is present (its liveliness token) and none is due back, since every
+        rover was declared dead or for a while (the OpTrader declares no one dead while it hears no one, as if its
+        own radio were off). Due back: a driver's ``returning`` file exists; a while: the heartbeat timeout with
+        such a file, else at least ``rejoin_timeout`` wall seconds too (a rover whose session lapsed reconnects)."""
+        o = self.options
+        returning = o.returning is not None and os.path.exists(o.returning)
         if returning or any(r in self.presence.present for r in self.robots):
             self._empty_since = None
             return False
@@ -203,7 +206,10 @@ class OpNode(Node):
             return True
         if self._empty_since is None:
             self._empty_since = now
-        return now - self._empty_since > self.options.mission.heartbeat_timeout
+        wait = o.mission.heartbeat_timeout
+        if o.returning is None:
+            wait = max(wait, o.rejoin_timeout * self.clock.scale)
+        return now - self._empty_since > wait
 
     def _stalled(self, now: float) -> bool:
         """Nothing can change any more (the in-process mission's rule): every live rover has nothing in

@@ -7,6 +7,7 @@ import os
 import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -129,3 +130,37 @@ def test_an_optrader_on_a_port_in_use_says_so(tmp_path: Path, capsys: pytest.Cap
                      "--key", str(team / "optrader.key")])  # fmt: skip
     err = capsys.readouterr().err
     assert code == 2 and "Address already in use" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.slow  # the OpTrader waits 10 wall seconds for a rover to come back
+def test_an_optrader_whose_rovers_all_died_ends_the_run_as_failed(tmp_path: Path) -> None:
+    """Both rover processes SIGKILLed once the market is open: the standalone OpTrader, which declares no one dead
+    while it hears no one, ends the run as failed (stopped no-rovers, exit 1, every task undone) long before
+    its --timeout."""
+    team = tmp_path / "team"
+    assert main(["keys", str(team), "--scenario", "mars", *FIELD, "-q"]) == 0
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    py = [sys.executable, "-m", "marsmarket"]
+    common = ["--scenario", "mars", *FIELD]
+    op = subprocess.Popen([*py, "optrader", *common, "--listen", endpoint, "--key", str(team / "optrader.key"),
+                           "--auction-seconds", "100", "--timeout", "600", "--json", "-q"],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    rovers = []
+    try:
+        for r in ("r1", "r2"):
+            argv = [*py, "rover", r, *common, "--connect", endpoint, "--key", str(team / f"rover-{r}.key"), "-q"]
+            rovers.append(subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        time.sleep(5.0)  # joined, and the first (100 s) auction is open
+        for r in rovers:
+            r.kill()
+            r.wait()
+        out, err = op.communicate(timeout=300)
+    finally:
+        for p in (*rovers, op):
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    assert op.returncode == 1, err
+    result = json.loads(out)
+    assert result["stopped"] == "no-rovers" and not result["quiescent"]
+    assert result["undone"] == [f"rock-{i:02d}" for i in range(1, 6)]
