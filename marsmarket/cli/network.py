@@ -12,8 +12,11 @@ from marsmarket.problem import Problem
 
 __all__ = ["add_network_options", "add_node_options", "finish", "fleet_mission", "network_config", "node_spec"]
 
-#: The networked bus's one-way latency estimate on loopback (s): measured p99 round trips are ~1 ms.
+#: The networked bus's one-way latency estimate on loopback (wall-clock s): measured p99 round trips are ~1 ms.
 LATENCY = 0.002
+
+#: The shortest heartbeat period a rover may be given (wall-clock s): shorter, its loop does nothing else.
+MIN_HEARTBEAT = 0.001
 
 
 def add_network_options(p: argparse.ArgumentParser) -> None:
@@ -50,19 +53,28 @@ def add_node_options(p: argparse.ArgumentParser) -> None:
 
 
 def network_config(args: argparse.Namespace) -> Any:
-    """The market's configuration for a networked team (its latency: :data:`LATENCY`)."""
+    """The market's configuration for a networked team (its latency: :data:`LATENCY` of wall-clock time, that is
+    ``LATENCY * --speed`` mission seconds: an auction must outlast a message's round trip at that speed)."""
     from marsmarket.market.modes import MarketConfig
     from marsmarket.scheduling.scheduler import SchedulerSpec
     from marsmarket.scheduling.whistling import WhistlingParams
 
     spec = SchedulerSpec(args.scheduler, WhistlingParams(iterations=args.iterations))
+    latency = LATENCY * args.speed
     try:
-        return MarketConfig(epsilon=args.epsilon, auction_seconds=args.auction_seconds, latency=LATENCY,
-                            ack_timeout=args.ack_timeout, token_tries=args.token_tries, scheduler=spec,
-                            sync=args.sync, clearing=args.clearing, contracts=args.contracts,
-                            pricing=args.pricing)  # fmt: skip
+        config = MarketConfig(epsilon=args.epsilon, auction_seconds=args.auction_seconds, latency=latency,
+                              ack_timeout=args.ack_timeout, token_tries=args.token_tries, scheduler=spec,
+                              sync=args.sync, clearing=args.clearing, contracts=args.contracts,
+                              pricing=args.pricing)  # fmt: skip
     except InputError as exc:
-        raise InputError(exc.problem, field=f"--{(exc.field or 'arguments').replace('_', '-')}") from None
+        problem = exc.problem
+        if exc.field == "auction_seconds" and args.speed != 1.0:
+            problem += f" (a message takes about {LATENCY:g} s of wall time, {latency:g} s at --speed {args.speed:g})"
+        raise InputError(problem, field=f"--{(exc.field or 'arguments').replace('_', '-')}") from None
+    if args.ack_timeout <= 2 * latency:  # every award and token would be sent again before its answer can come
+        raise InputError(f"must be more than a message's round trip ({2 * latency:g} s at --speed {args.speed:g}), "
+                         f"got {args.ack_timeout:g}", field="--ack-timeout")  # fmt: skip
+    return config
 
 
 def fleet_mission(args: argparse.Namespace) -> Any:
@@ -71,6 +83,10 @@ def fleet_mission(args: argparse.Namespace) -> Any:
 
     if not args.heartbeat_timeout > 2 * args.heartbeat_period:
         raise InputError("must be more than two heartbeat periods", field="--heartbeat-timeout")
+    if args.heartbeat_period < MIN_HEARTBEAT * args.speed:
+        least = MIN_HEARTBEAT * args.speed
+        raise InputError(f"must be at least {MIN_HEARTBEAT:g} s of wall time ({least:g} s at --speed {args.speed:g}), "
+                         f"got {args.heartbeat_period:g}", field="--heartbeat-period")  # fmt: skip
     return FleetMission(execute=args.execute, obstacles=args.obstacles, heartbeat_period=args.heartbeat_period,
                         heartbeat_timeout=args.heartbeat_timeout, max_time=args.max_time)  # fmt: skip
 
@@ -80,8 +96,19 @@ def node_spec(args: argparse.Namespace, agent: str, problem: Problem, mode: str,
     from marsmarket.bus.keys import TEAM_FILE, load_private_key, load_team
     from marsmarket.fleet.node import NodeSpec
 
+    try:
+        key = load_private_key(args.key)
+    except InputError as exc:
+        raise InputError(exc.problem, field=exc.field or "--key", file=exc.file) from None
     team_file = args.team or os.path.join(os.path.dirname(os.path.abspath(args.key)), TEAM_FILE)
-    return NodeSpec(agent, problem, load_team(team_file), load_private_key(args.key), mode=mode, tls=args.tls,
+    if args.team is None and not os.path.exists(team_file):
+        raise InputError("file not found (the team file beside --key; or give --team)", field="--team",
+                         file=team_file)  # fmt: skip
+    try:
+        team = load_team(team_file)
+    except InputError as exc:
+        raise InputError(exc.problem, field=exc.field or "--team", file=exc.file) from None
+    return NodeSpec(agent, problem, team, key, mode=mode, tls=args.tls, key_file=args.key, team_file=team_file,
                     **where)  # fmt: skip
 
 
@@ -100,10 +127,10 @@ def finish(args: argparse.Namespace, result: dict[str, Any], problem: Problem) -
     ]
     if result["transport"] == "zenoh":
         lat, msgs = result["latency"], result["messages"]
+        latency = f"p50 {lat['p50_ms']:.2f} ms, p99 {lat['p99_ms']:.2f} ms" if lat["count"] else "none measured"
         text.append(
             f"  messages {msgs['delivered']} delivered ({result['messages_per_second']:.0f}/s), "
-            f"{result['rejected_messages']} rejected; latency p50 {lat['p50_ms']:.2f} ms, p99 {lat['p99_ms']:.2f} ms; "
-            f"wall {result['wall_time']:.2f} s"
+            f"{result['rejected_messages']} rejected; latency {latency}; wall {result['wall_time']:.2f} s"
         )
     if executed is not None:
         from verify.missions import check_mission
@@ -117,10 +144,37 @@ def finish(args: argparse.Namespace, result: dict[str, Any], problem: Problem) -
         verdict = "success" if ok else "MISSION FAILED"
         text.append(f"  executed {n} tasks, {lost} lost, {unfinished} unfinished, deaths {deaths or 'none'}; {verdict}")
         status = status or (0 if ok else 1)
+    stopped = result.get("stopped", "done")
+    if stopped != "done":  # the OpTrader ended the run before its end: a failed run, with what was left undone
+        result["undone"] = undone = _undone(result, problem)
+        why = STOPPED.get(stopped, stopped)
+        text.append(f"  stopped early ({why}): {len(undone)} tasks left undone{': ' if undone else ''}"
+                    f"{', '.join(undone)}")  # fmt: skip
+        status = status or 1
     if args.trace:
         _write_trace(args.trace, events, result, problem)
     emit(args, result, "\n".join(text))
     return status
+
+
+#: Why a networked run stopped before its end (the OpTrader's ``stopped``).
+STOPPED = {
+    "no-rovers": "no rover left: every rover's process is gone and none is due back",
+    "timeout": "--timeout",
+    "time-cap": "--max-time",
+    "stalled": "nothing could change any more",
+}
+
+
+def _undone(result: dict[str, Any], problem: Problem) -> list[str]:
+    """The tasks a run that stopped early left undone: lost or unfinished (a mission), else held by no rover."""
+    executed = result.get("executed")
+    if executed is not None:
+        left = set(executed["lost_tasks"]) | set(executed["unfinished"])
+    else:
+        held = {t for route in result["routes"].values() for t in route}
+        left = {t.id for t in problem.tasks} - held
+    return [t.id for t in problem.tasks if t.id in left]
 
 
 def _write_trace(path: str, events: list[dict[str, Any]], result: dict[str, Any], problem: Problem) -> None:
