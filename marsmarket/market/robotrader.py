@@ -13,11 +13,13 @@ import numpy as np
 from marsmarket.bus.base import Bus, Clock
 from marsmarket.market.bundles import adjacent_pairs, bundle_prices, own_bundles
 from marsmarket.market.clearing import clear_robotrader
+from marsmarket.market.exchanges import ExchangeContracts, Pending
 from marsmarket.market.ledger import Account
 from marsmarket.market.messages import Award, AwardAck, AwardReject, Bid, CallForBids
 from marsmarket.market.modes import MarketConfig, Mode
+from marsmarket.market.pairs import PairProposal, pair_offer
 from marsmarket.market.protocol import AuctionRecord
-from marsmarket.market.swaps import best_swap, swap_offers
+from marsmarket.market.swaps import swap_offers
 from marsmarket.market.traders import MarketTrader
 from marsmarket.market.turns import Sync, Team
 from marsmarket.problem import Problem
@@ -27,13 +29,16 @@ __all__ = ["Prices", "RoboTrader"]
 
 log = logging.getLogger("marsmarket")
 
-#: A bid's prices: singles, bundles, then swap offers.
+#: A bid's prices: singles, bundles, swap offers, then pair proposals.
 Prices = tuple[
-    tuple[tuple[str, float], ...], tuple[tuple[tuple[str, ...], float], ...], tuple[tuple[str, str, float], ...]
+    tuple[tuple[str, float], ...],
+    tuple[tuple[tuple[str, ...], float], ...],
+    tuple[tuple[str, str, float], ...],
+    tuple[PairProposal, ...],
 ]
 
 
-class RoboTrader(MarketTrader):
+class RoboTrader(ExchangeContracts, MarketTrader):
     """A rover's trader: bids cost + epsilon, re-auctions its own tasks.
 
     Its scheduler is the oracle of feasibility and cost (the planning layer
@@ -67,7 +72,7 @@ class RoboTrader(MarketTrader):
         self.jitter = jitter or np.random.default_rng(0)
         self._retry_at = -1.0
         self._open_at: float | None = None
-        self.awaiting: dict[str, tuple[str, str]] = {}  # swap award id -> (buyer, the task it gives back)
+        self.awaiting: dict[str, Pending] = {}  # swap / pair award id -> what comes back
 
     def holdings(self) -> tuple[str, ...]:
         tasks = self.problem.tasks
@@ -80,21 +85,16 @@ class RoboTrader(MarketTrader):
             return ()
         return self.holdings()
 
-    def locked(self) -> bool:
-        """Whether a swap of this trader waits for the task it gets back (it then sells, bids and takes
-        nothing else: :mod:`marsmarket.market.swaps`)."""
-        return any(peer not in self.dead for peer, _ in self.awaiting.values())
-
-    def swap_calls(self) -> bool:
-        return self.config.contracts in ("swap", "all")
-
     def take_back(self, award: Award) -> None:
         index = self.problem.task_index
-        if award.bundle:
-            self.scheduler.add_bundle([index[t] for t in award.tasks])
+        js = [index[t] for t in award.tasks]
+        if self._restore(award, js):
+            pass
+        elif award.bundle and len(award.tasks) <= 3:
+            self.scheduler.add_bundle(js)
         else:
-            self.scheduler.add(index[award.task])
-        self.awaiting.pop(award.award, None)  # a refused swap: nothing comes back
+            for j in js:
+                self.scheduler.add(j)
         self.route_changed()
 
     def offer_bundles(self, offer: tuple[str, ...]) -> tuple[tuple[str, ...], ...]:
@@ -124,7 +124,7 @@ class RoboTrader(MarketTrader):
             route=tuple(tasks[i].id for i in self.scheduler.route),
             rejected_awards=tuple(sorted(self.rejected_awards)),
             refuses=tuple(sorted(self.refuses)),
-            awaiting=tuple((a, peer, give) for a, (peer, give) in sorted(self.awaiting.items())),
+            awaiting=tuple((a, *pending) for a, pending in sorted(self.awaiting.items())),
         )
         return state
 
@@ -137,7 +137,8 @@ class RoboTrader(MarketTrader):
                 self.scheduler.add(index[task])
         self.rejected_awards = set(state["rejected_awards"])
         self.refuses = set(state["refuses"])
-        self.awaiting = {a: (peer, give) for a, peer, give in state.get("awaiting", ())}
+        self.awaiting = {a: (peer, tuple(gives), tuple(after), tuple(before))
+                         for a, peer, gives, after, before in state.get("awaiting", ())}  # fmt: skip
 
     def auction_started(self) -> None:
         self.wants = False
@@ -154,7 +155,8 @@ class RoboTrader(MarketTrader):
         # an auctioneer offers the same tasks turn after turn: while this rover's schedule stays the
         # same (and what it refuses), so does its bid
         state = (
-            call.tasks, call.best, call.bundles, call.bundle_size, call.swaps, self.scheduler.version, len(self.refuses)
+            call.tasks, call.best, call.bundles, call.bundle_size, call.swaps, call.pairs, self.scheduler.version,
+            len(self.refuses),
         )  # fmt: skip
         last = self._last_bid.get(call.auctioneer)
         if last is not None and last[0] == state:
@@ -162,16 +164,17 @@ class RoboTrader(MarketTrader):
         else:
             prices = self._prices(call)
             self._last_bid[call.auctioneer] = (state, prices)
-        singles, bundles, swaps = prices
-        if singles or bundles or swaps:
-            self.send(call.auctioneer, Bid(call.auction, self.name, singles, bundles, swaps))
+        singles, bundles, swaps, pairs = prices
+        if singles or bundles or swaps or pairs:
+            self.send(call.auctioneer, Bid(call.auction, self.name, singles, bundles, swaps, pairs))
 
     def _prices(self, call: CallForBids) -> Prices:
         """Cost + epsilon of each offered task this rover can do (only the lowest ``call.best``), and of
         the bundles: the offered ones, or those it forms from its cheapest tasks when invited."""
         idx = self._indices(call.tasks)
+        pairs = pair_offer(self.problem, self.scheduler, call, self.epsilon, frozenset(self.refuses))
         if not len(idx):
-            return (), (), ()
+            return (), (), (), pairs
         price = self.scheduler.add_costs(idx, call.best) + self.epsilon
         keep = np.flatnonzero(price < np.inf)
         order = keep[np.lexsort((idx[keep], price[keep]))]  # cheapest first, ties by task order
@@ -186,7 +189,7 @@ class RoboTrader(MarketTrader):
         if call.bundle_size > 1:
             offered += own_bundles(idx[order].tolist(), call.bundle_size)
         swaps = swap_offers(self.problem, self.scheduler, call, self.epsilon, frozenset(self.refuses))
-        return singles, bundle_prices(self.scheduler, offered, self.epsilon, ids), swaps
+        return singles, bundle_prices(self.scheduler, offered, self.epsilon, ids), swaps, pairs
 
     def _indices(self, offered: tuple[str, ...]) -> np.ndarray:
         """Indices of the offered tasks this rover would bid on (the same offer comes again and
@@ -271,10 +274,12 @@ class RoboTrader(MarketTrader):
             self.refresh()
             index = self.problem.task_index
             js = [index[t] for t in award.tasks]
-            if award.answers:  # the other half of a swap of ours: never refused
-                ok = bool(self.scheduler.add_costs(np.array(js, dtype=np.intp))[0] < np.inf)
+            if award.answers:  # the other half of a swap or pair of ours: never refused
+                ok = bool((self.scheduler.add_costs(np.array(js, dtype=np.intp)) < np.inf).all())
             elif self.locked():
                 ok = False
+            elif award.route:  # a pair contract: adopt the route, give ``exchange`` back
+                ok = self._pair_ok(award, js)
             elif award.exchange:  # one contract: give ``exchange`` back, take the task
                 ok = self._exchange_ok(award, js)
             else:
@@ -293,18 +298,11 @@ class RoboTrader(MarketTrader):
     def _affordable(self, cost: float, price: float) -> bool:
         return cost + self.epsilon <= price + 1e-9 * max(1.0, abs(price))
 
-    def _exchange_ok(self, award: Award, js: list[int]) -> bool:
-        """Whether this trader still holds the task a swap proposal wants back and gains by the price."""
-        give = self.problem.task_index.get(award.exchange)
-        if give is None or give not in self.scheduler.route or award.task in self.refuses:
-            return False
-        return self._affordable(float(self.scheduler.exchange_costs(give, np.array(js))[0]), award.price)
-
     def _take(self, award: Award, js: list[int]) -> None:
         """Take ``award`` (its tasks ``js``); a swap proposal gives its ``exchange`` back at once."""
         self.seen_awards.add(award.award)
-        if award.exchange:
-            self.scheduler.exchange(self.problem.task_index[award.exchange], js[0])
+        if self._take_exchange(award, js):
+            pass
         elif award.bundle:
             self.scheduler.add_bundle(js)
         else:
@@ -315,12 +313,14 @@ class RoboTrader(MarketTrader):
             self.dirty = True
         self.change("take", award)
         if award.exchange:  # the return award, kept in our outbox until the proposer has it
-            self.send_award(None, award.seller, award.exchange, 0.0, mandatory=True, answers=award.award)
+            back = award.exchange
+            self.send_award(None, award.seller, back[0], 0.0, back[1:], mandatory=True, answers=award.award)
         self.route_changed()
 
     # ------------------------------------------------------------ selling
     def clear(self, rec: AuctionRecord) -> None:
-        """Sell at most one contract: the most profitable single, bundle or swap bid below its reserve."""
+        """Sell at most one contract: the most profitable single, bundle, swap or pair bid below its reserve
+        (ties: a sale, then a swap, then a pair)."""
         self.refresh()
         index = self.problem.task_index
         held = set(self.scheduler.route)
@@ -332,16 +332,23 @@ class RoboTrader(MarketTrader):
         }
         choice = clear_robotrader(rec.bids, rec.reserves, index, rec.bundle_reserves)
         swap = self._best_swap(rec) if rec.swaps else None
-        if swap is not None and choice is not None:
+        pair = self._best_pair(rec) if rec.pairs else None
+        gain = -np.inf
+        if choice is not None:
             _, tasks, price = choice
-            reserve = rec.reserves[tasks[0]] if len(tasks) == 1 else rec.bundle_reserves[tasks]
-            if not swap[4] > reserve - price:
-                swap = None  # the sale gains as much (ties: the sale)
-        if swap is not None:
+            gain = (rec.reserves[tasks[0]] if len(tasks) == 1 else rec.bundle_reserves[tasks]) - price
+        if swap is not None and not swap[4] > gain:
+            swap = None  # the sale gains as much (ties: the sale)
+        gain = max(gain, swap[4]) if swap is not None else gain
+        if pair is not None and not pair[6] > gain:
+            pair = None
+        if pair is not None:
+            award = self._sell_pair(rec, pair)
+        elif swap is not None:
             buyer, task, give, price, _ = swap
             self.scheduler.release(index[task])  # not re-optimised: the route the swap was priced on
-            award = self.send_award(rec, buyer, task, price, exchange=give)
-            self.awaiting[award.award] = (buyer, give)
+            award = self.send_award(rec, buyer, task, price, exchange=(give,))
+            self.awaiting[award.award] = (buyer, (give,), (), ())
         elif choice is not None:
             buyer, tasks, price = choice
             if len(tasks) > 1:
@@ -357,15 +364,3 @@ class RoboTrader(MarketTrader):
             self.clean = False
             self.local_changes += 1
         self.observer.on_change(self, "sold", award)
-
-    def _best_swap(self, rec: AuctionRecord) -> tuple[str, str, str, float, float] | None:
-        """The most profitable swap offered in ``rec``, its own side priced exactly now."""
-        index = self.problem.task_index
-        held = {t for t in rec.offered if index[t] in set(self.scheduler.route)}
-        side: dict[tuple[str, str], float] = {}
-        for bid in rec.bids.values():
-            for task, give, _ in bid.swaps:
-                if task in held and give in index and (task, give) not in side:
-                    cost = self.scheduler.exchange_costs(index[task], np.array([index[give]]))
-                    side[task, give] = float(cost[0])
-        return best_swap(rec.bids, held, side)

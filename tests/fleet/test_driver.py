@@ -12,6 +12,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -216,3 +217,115 @@ def test_swap_contracts_end_with_the_sim_plan_over_zenoh(capsys: pytest.CaptureF
     _, paper = _json(capsys, "run", *argv[:-2])
     assert fleet["routes"] == sim["routes"] != paper["routes"] and fleet["rejected_messages"] == 0
     _gone(fleet)
+
+
+FAST = ["--rocks", "4", "--rovers", "2", "--auction-seconds", "0.1", "--speed", "20", "--timeout", "120"]
+
+
+def _started_under(folder: Path) -> list[int]:
+    """The live processes whose command line names ``folder`` (the agents of a run whose files are there)."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit() and int(entry) != os.getpid():
+            try:
+                with open(f"/proc/{entry}/cmdline", "rb") as fh:
+                    if str(folder).encode() in fh.read() and _alive(int(entry)):
+                        pids.append(int(entry))
+            except OSError:  # gone meanwhile
+                continue
+    return pids
+
+
+def test_a_rover_that_dies_at_start_up_ends_the_run_naming_it(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Rover r2's process cannot import Zenoh and exits at once: the fleet stops at once with one line naming r2
+    and its own last line, the status of a failed run, no --trace written and none of its processes left."""
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "sitecustomize.py").write_text(
+        'import sys\nif sys.argv[1:3] == ["rover", "r2"]:\n    sys.modules["zenoh"] = None\n'
+    )
+    monkeypatch.setenv("PYTHONPATH", str(site))
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # the agents' files, named on their command lines
+    trace = tmp_path / "fleet.jsonl"
+    code = main(["fleet", *FAST, "--trace", str(trace), "--json", "-q"])
+    captured = capsys.readouterr()
+    assert code == 1 and json.loads(captured.out) == {"error": json.loads(captured.out)["error"], "status": 1}
+    mine = [line for line in captured.err.splitlines() if "fleet:" in line]
+    assert mine == [
+        "marsmarket: error: fleet: rover r2 exited with status 1 at start-up: internal error: ModuleNotFoundError: "
+        "import of zenoh halted; None in sys.modules (--debug shows the traceback)"
+    ]
+    assert not trace.exists() and "Traceback" not in captured.err
+    assert _started_under(tmp_path) == []
+
+
+@pytest.mark.parametrize(("restart", "code"), [([], 1), (["--restart", "r2@40"], 0)])
+def test_with_every_rover_killed_the_run_ends_unless_one_is_due_back(
+    capsys: pytest.CaptureFixture[str], restart: list[str], code: int
+) -> None:
+    """Every rover SIGKILLed: the run ends failed (stopped no-rovers, every task undone) instead of auctioning to
+    --timeout; a --restart still to come keeps it waiting, and the restarted rover then does every task."""
+    status, out = _json(capsys, "fleet", *FAST, "--seed", "1", "--kill", "r1@0.2", "--kill", "r2@0.2", *restart)
+    assert status == code
+    if restart:
+        assert out["quiescent"] and out["stopped"] == "done" and out["routes"]["r1"] == []
+        _held_once(out, 4)
+    else:
+        assert out["stopped"] == "no-rovers" and not out["quiescent"]
+        assert out["undone"] == [f"rock-{i:02d}" for i in range(1, 5)]
+    _gone(out)
+
+
+def test_a_rover_killed_by_someone_else_ends_the_run_naming_it(tmp_path: Path) -> None:
+    """Rover r2's process SIGKILLed by another process than the fleet (no --kill): the fleet stops every process and
+    exits 1 with one line saying r2 was killed by SIGKILL while the mission ran."""
+    argv = [sys.executable, "-m", "marsmarket", "fleet", "--rocks", "4", "--rovers", "2", "--execute", "-q"]
+    fleet = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=tmp_path)
+    try:
+        kids: set[int] = set()
+        for _ in range(600):  # until the OpTrader and the two rovers run (at most a minute)
+            kids = _children(fleet.pid)
+            if len(kids) == 3:
+                break
+            time.sleep(0.1)
+        r2 = [k for k in kids if b"\0rover\0r2\0" in Path(f"/proc/{k}/cmdline").read_bytes()]
+        assert len(r2) == 1
+        time.sleep(3.0)  # the market opens (its events show the mission time of the death)
+        os.kill(r2[0], signal.SIGKILL)
+        _, err = fleet.communicate(timeout=60)
+        lines = err.decode().strip().splitlines()
+        assert fleet.returncode == 1 and len(lines) == 1, lines
+        assert lines[0].startswith("marsmarket: error: fleet: rover r2 was killed by SIGKILL at ")
+        for _ in range(100):
+            if not any(_alive(k) for k in kids):
+                break
+            time.sleep(0.1)
+        assert not [k for k in kids if _alive(k)]
+    finally:
+        if fleet.poll() is None:
+            fleet.kill()
+            fleet.wait()
+
+
+def test_a_run_stopped_before_any_message_is_a_failed_run_in_valid_json(capsys: pytest.CaptureFixture[str]) -> None:
+    """--timeout 0.001: the OpTrader stops as the market opens; the result is valid JSON (a latency not measured
+    is null, not NaN), stopped "timeout", every task undone, exit 1."""
+    code, out = _json(capsys, "fleet", *FAST, "--timeout", "0.001")
+    assert code == 1 and out["stopped"] == "timeout" and not out["quiescent"]
+    lat = out["latency"]  # none measured, as a rule (the market stops 1 ms after it opens): null, never NaN
+    assert (lat["p50_ms"] is None) == (lat["count"] == 0) and out["auction_time"] >= 0.0
+    assert out["undone"] == [f"rock-{i:02d}" for i in range(1, 5)]
+    _gone(out)
+
+
+@pytest.mark.slow  # the pause must outlast Zenoh's 10 s lease: 15 wall seconds
+def test_every_rover_paused_past_its_session_s_lease_rejoins(capsys: pytest.CaptureFixture[str]) -> None:
+    """Both rovers SIGSTOPped for 15 wall seconds: their sessions lapse (no rover present), yet the OpTrader waits
+    for the pauses' ends and the rovers, continued, wait for the OpTrader to be back in sight: the market ends
+    quiescent with every task held once."""
+    code, out = _json(capsys, "fleet", *FAST, "--pause", "r1@0.2+300", "--pause", "r2@0.2+300")
+    assert code == 0 and out["quiescent"] and out["stopped"] == "done"
+    _held_once(out, 4)
+    _gone(out)
