@@ -182,8 +182,8 @@ def test_a_refused_swap_gives_the_proposer_its_task_back_and_unlocks_it() -> Non
     s = MarketSession(FIELD, "otnorm", 1, config=SWAP, initial=PLACED)
     a = s.robots[0]
     a.scheduler.release(s.problem.task_index["rock-01"])
-    proposal = a.send_award(None, "r2", "rock-01", 5.0, exchange="rock-03")
-    a.awaiting[proposal.award] = ("r2", "rock-03")
+    proposal = a.send_award(None, "r2", "rock-01", 5.0, exchange=("rock-03",))
+    a.awaiting[proposal.award] = ("r2", ("rock-03",), (), ())
     assert a.locked() and a.sell_now() == ()
     a.receive(Envelope(0, "r2", a.name, AwardReject(proposal.award, "r2", a.name, "rock-01"), 0.0, 0.0))
     assert sorted(a.holdings()) == ["rock-01", "rock-02"] and not a.outbox and s.ledger.balanced()
