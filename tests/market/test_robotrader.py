@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from marsmarket.bus.base import Envelope
 from marsmarket.market import MarketConfig, MarketSession
-from marsmarket.market.messages import Award, AwardAck, Bid, CallForBids
+from marsmarket.market.messages import Award, AwardAck, Bid, CallForBids, Probe
 from marsmarket.scenarios import mars
 
 ASYNC = MarketConfig(sync="async")
@@ -88,3 +89,43 @@ def test_a_buyer_tolerates_rounding_relative_to_the_price() -> None:
     assert exact > 10.0  # a tolerance of 1e-9 absolute would refuse it
     r.on_award(Award("<optrader>#1", 1, s.op.name, r.name, task, exact * (1 - 3e-10)))
     assert isinstance(sent[-1], AwardAck) and task in r.holdings()
+
+
+def test_a_rover_bids_in_no_other_auction_during_the_grace_after_the_one_it_bid_in() -> None:
+    """Asynchronous: the auction a rover bids in keeps it for a grace of four latencies after it closes (its
+    award may still be coming): a call of another rover then gets no bid."""
+    s = MarketSession(mars(0, rocks=6, rovers=3), "otnorm", 1, config=ASYNC)
+    r = s.robots[0]
+    sent = _sent(r)
+    r.on_call(CallForBids(1, "r2", ("rock-01",), 8.0))
+    s.sim.run_until(8.0 + 2.0 * s.config.latency)  # closed, within the grace
+    r.on_call(CallForBids(1, "r3", ("rock-02",), s.sim.now + 8.0))
+    assert [b.auction for b in sent if isinstance(b, Bid)] == [1] and r.bidding_in.auctioneer == "r2"  # type: ignore[union-attr]
+
+
+def test_a_rover_does_not_bid_on_a_task_it_refuses() -> None:
+    """A task the rover gave back (it refuses it) gets no price in its bids; the others still do."""
+    s = MarketSession(mars(0, rocks=6, rovers=3), "otnorm", 1)
+    r = s.robots[0]
+    sent = _sent(r)
+    r.refuses = {"rock-01"}
+    r.on_call(CallForBids(1, s.op.name, ("rock-01", "rock-02"), 8.0))
+    (bid,) = sent
+    assert isinstance(bid, Bid) and [t for t, _ in bid.prices] == ["rock-02"]
+
+
+def test_a_sale_in_the_asynchronous_market_is_counted_on_the_probe() -> None:
+    """Asynchronous: a rover that sold a task passes the probe with one more change counted (and not
+    quiet), so that the others learn the market moved."""
+    s = MarketSession(mars(0, rocks=6, rovers=3), "otnorm", 1, config=ASYNC, initial={"r1": ["rock-01"]})
+    r = s.robots[0]
+    sent = _sent(r)
+    rec = r.open_auction(("rock-01",), s.sim.now + 8.0)
+    r.on_bid(Bid(rec.auction, "r2", (("rock-01", 0.01),)))
+    s.sim.run_until(8.5)
+    (award,) = rec.awards
+    assert "rock-01" not in r.holdings()
+    r.receive(Envelope(0, "r2", r.name, AwardAck(award.award, "r2", r.name, "rock-01"), s.sim.now, s.sim.now))
+    sent.clear()
+    r.receive(Envelope(0, s.op.name, r.name, Probe(0, s.op.name, 5, s.op.name, r.name), s.sim.now, s.sim.now))
+    assert [(m.changes, m.quiet) for m in sent if isinstance(m, Probe)] == [(1, 0)]
