@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from marsmarket.market.messages import Award, Bid, CallForBids
 from marsmarket.problem import Problem, Rover, Task
-from verify.swap_checks import brute_exchange_cost, swap_bid_violations, swap_take_violations
+from verify.swap_checks import brute_exchange_cost, swap_bid_violations, swap_sale_violations, swap_take_violations
 
 P = Problem((Rover("a", 0, 0), Rover("b", 10, 0)), (Task("t", 9, 0), Task("u", 1, 0), Task("v", 5, 5)))
 
@@ -32,3 +32,36 @@ def test_a_swap_taken_without_giving_back_or_without_its_return_award_is_caught(
     assert swap_take_violations(P, proposal, (0,), (1,), back) == []
     assert {v.kind for v in swap_take_violations(P, proposal, (0,), (0, 1), back)} == {"swap_split"}
     assert [v.kind for v in swap_take_violations(P, proposal, (0,), (1,), None)] == ["swap_split"]
+
+
+def test_an_offer_on_a_task_not_called_or_unknown_is_caught() -> None:
+    """Each swap offer must take a task of the call and give a task of the problem."""
+    call = CallForBids(1, "a", ("u",), 8.0, swaps=True)
+    for task, give in (("t", "u"), ("u", "zz")):
+        bid = Bid(1, "b", (), swaps=((task, give, 8.01),))
+        assert [v.kind for v in swap_bid_violations(P, call, bid, [(0,)], 0.01)] == ["swap_bid"], (task, give)
+
+
+def test_an_offer_priced_on_any_route_the_bidder_had_is_right_and_an_unheld_give_prices_nothing() -> None:
+    """The price may match the exchange on any of the bidder's routes since the call; a route that does not
+    hold the task given prices nothing (a wrong price is caught even then)."""
+    call = CallForBids(1, "a", ("u",), 8.0, swaps=True)
+    right = Bid(1, "b", (), swaps=(("u", "t", 8.0 + 0.01),))  # on route (t,); on (t, v) it costs otherwise
+    assert swap_bid_violations(P, call, right, [(0, 2), (0,)], 0.01) == []
+    wrong = Bid(1, "b", (), swaps=(("u", "t", 7.0),))
+    assert [v.kind for v in swap_bid_violations(P, call, wrong, [(0,), (2,)], 0.01)] == ["bid_price"]
+
+
+def test_a_swap_sale_must_sell_a_held_task_and_lower_the_cost_by_more_than_epsilon() -> None:
+    """Rover a (holding t, 9 m out) sells t to b for u (1 m out), saving itself 8 s: at b's quote of 7 s the
+    exchange gains 1 s (fine); at 8 - epsilon/2 it gains less than epsilon (caught); selling a task it does
+    not hold is caught."""
+    eps = 0.01
+
+    def sale(task: str, quote: float) -> Award:
+        return Award("a#1", 1, "a", "b", task, quote + eps, exchange=("u",))
+
+    assert swap_sale_violations(P, sale("t", 7.0), (0,), (), [7.0], eps) == []
+    thin = 8.0 - eps / 2
+    assert [v.kind for v in swap_sale_violations(P, sale("t", thin), (0,), (), [thin], eps)] == ["epsilon"]
+    assert [v.kind for v in swap_sale_violations(P, sale("v", 7.0), (0,), (), [7.0], eps)] == ["swap"]
