@@ -1,0 +1,46 @@
+"""Tests of the bundle checks (verify.bundle_checks): brute-force bundle prices and what a bundle bid may hold."""
+
+from __future__ import annotations
+
+from itertools import combinations
+
+from marsmarket.market.bundles import PAIR_POOL
+from marsmarket.market.messages import Bid, CallForBids
+from marsmarket.scenarios import mars
+from verify.bundle_checks import brute_bundle_cost, bundle_bid_violations
+
+P = mars(0, rocks=PAIR_POOL + 2, rovers=2)
+IDS = [t.id for t in P.tasks]
+
+
+def test_a_bundle_with_a_task_already_on_the_route_cannot_be_inserted() -> None:
+    """Inserting a bundle one of whose tasks the route already holds is impossible (infinite cost)."""
+    assert brute_bundle_cost(P, 0, [1], [0, 2]) < float("inf")
+    assert brute_bundle_cost(P, 0, [2], [0, 2]) == float("inf")
+
+
+def _pairs_bid(n: int) -> Bid:
+    pairs = list(combinations(IDS[: PAIR_POOL + 1], 2))[:n]
+    return Bid(1, "r2", (), tuple((p, 1.0) for p in pairs))
+
+
+def test_a_bidder_forms_at_most_the_pool_of_pairs_of_its_own() -> None:
+    """Invited to bundles of two, a bidder may bid on every pair of its PAIR_POOL cheapest tasks, no more;
+    when no bundle is invited, any bundle of its own is too many (and not offered)."""
+    call = CallForBids(1, "r1", tuple(IDS), 8.0, bundle_size=2)
+    most = PAIR_POOL * (PAIR_POOL - 1) // 2
+
+    def counted(bid: Bid, c: CallForBids = call) -> int:
+        return [v.kind for v in bundle_bid_violations(P, c, bid, [()], 0.01)].count("bundle_bid")
+
+    assert counted(_pairs_bid(most)) == 0 and counted(_pairs_bid(most + 1)) == 1
+    assert counted(_pairs_bid(1), CallForBids(1, "r1", tuple(IDS), 8.0)) == 2
+
+
+def test_a_bundle_price_is_checked_up_to_rounding_relative_to_its_cost() -> None:
+    """A bundle priced at its one-insertion cost + epsilon, off by a part in 1e9 of the cost, is right."""
+    cost = brute_bundle_cost(P, 1, (), [0, 1])
+    assert cost > 10.0
+    call = CallForBids(1, "r1", tuple(IDS[:2]), 8.0, bundles=(tuple(IDS[:2]),))
+    bid = Bid(1, "r2", (), ((tuple(IDS[:2]), cost + 0.01 + 5e-10 * cost),))
+    assert bundle_bid_violations(P, call, bid, [()], 0.01) == []
