@@ -44,3 +44,13 @@ def test_a_bundle_price_is_checked_up_to_rounding_relative_to_its_cost() -> None
     call = CallForBids(1, "r1", tuple(IDS[:2]), 8.0, bundles=(tuple(IDS[:2]),))
     bid = Bid(1, "r2", (), ((tuple(IDS[:2]), cost + 0.01 + 5e-10 * cost),))
     assert bundle_bid_violations(P, call, bid, [()], 0.01) == []
+
+
+def test_a_bundle_priced_on_any_route_the_bidder_had_since_the_call_is_right() -> None:
+    """The bidder's route may have changed since the call: a price that matches one of its routes is right."""
+    call = CallForBids(1, "r1", tuple(IDS[:2]), 8.0, bundles=(tuple(IDS[:2]),))
+    cost = brute_bundle_cost(P, 1, (), [0, 1])
+    assert cost != brute_bundle_cost(P, 1, (3,), [0, 1])
+    bid = Bid(1, "r2", (), ((tuple(IDS[:2]), cost + 0.01),))
+    assert bundle_bid_violations(P, call, bid, [(3,), ()], 0.01) == []
+    assert [v.kind for v in bundle_bid_violations(P, call, bid, [(3,)], 0.01)] == ["bid_price"]
