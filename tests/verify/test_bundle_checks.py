@@ -34,7 +34,8 @@ def test_a_bidder_forms_at_most_the_pool_of_pairs_of_its_own() -> None:
         return [v.kind for v in bundle_bid_violations(P, c, bid, [()], 0.01)].count("bundle_bid")
 
     assert counted(_pairs_bid(most)) == 0 and counted(_pairs_bid(most + 1)) == 1
-    assert counted(_pairs_bid(1), CallForBids(1, "r1", tuple(IDS), 8.0)) == 2
+    uninvited = bundle_bid_violations(P, CallForBids(1, "r1", tuple(IDS), 8.0), _pairs_bid(1), [()], 0.01)
+    assert [v.kind for v in uninvited] == ["bundle_bid", "bundle_bid"]  # not priced: it is no bundle to price
 
 
 def test_a_bundle_price_is_checked_up_to_rounding_relative_to_its_cost() -> None:
@@ -54,3 +55,15 @@ def test_a_bundle_priced_on_any_route_the_bidder_had_since_the_call_is_right() -
     bid = Bid(1, "r2", (), ((tuple(IDS[:2]), cost + 0.01),))
     assert bundle_bid_violations(P, call, bid, [(3,), ()], 0.01) == []
     assert [v.kind for v in bundle_bid_violations(P, call, bid, [(3,)], 0.01)] == ["bid_price"]
+
+
+def test_a_bundle_split_names_the_tasks_that_moved() -> None:
+    """An award whose bundle moved only in part is a split, and the violation names what moved."""
+    from marsmarket.market.messages import Award
+    from verify.bundle_checks import bundle_move_violations
+
+    award = Award("r1#1", 1, "r1", "r2", IDS[0], 5.0, bundle=(IDS[1],))
+    found, taken = bundle_move_violations(P, award, (), (0,))
+    assert not taken and [v.kind for v in found] == ["bundle_split"]
+    assert repr([IDS[0]]) in found[0].message and IDS[1] not in found[0].message.split("of")[0]
+    assert bundle_move_violations(P, award, (), (0, 1)) == ([], True)
