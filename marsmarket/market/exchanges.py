@@ -27,8 +27,8 @@ if TYPE_CHECKING:
 
 __all__ = ["ExchangeContracts", "Pending"]
 
-#: A contract of ours waiting for its other half: (buyer, the tasks it gives back, our route once they are
-#: here, our route before the contract); the routes are empty for a swap.
+#: A contract of ours not answered yet: (buyer, the tasks it gives back, our route once they are here, our
+#: route before the contract); the routes are empty for a swap.  Only one with tasks to come back locks us.
 Pending = tuple[str, tuple[str, ...], tuple[str, ...], tuple[str, ...]]
 
 
@@ -53,6 +53,7 @@ class ExchangeContracts:
         awaiting: dict[str, Pending]
 
         def _affordable(self, cost: float, price: float) -> bool: ...
+        def holdings(self) -> tuple[str, ...]: ...
         def send_award(
             self,
             rec: AuctionRecord | None,
@@ -71,7 +72,7 @@ class ExchangeContracts:
     def locked(self) -> bool:
         """Whether a swap of this trader waits for the task it gets back (it then sells, bids and takes
         nothing else: :mod:`marsmarket.market.swaps`)."""
-        return any(pending[0] not in self.dead for pending in self.awaiting.values())
+        return any(pending[1] and pending[0] not in self.dead for pending in self.awaiting.values())
 
     def swap_calls(self) -> bool:
         """Swap offers are invited with swap contracts on."""
@@ -82,6 +83,9 @@ class ExchangeContracts:
         says so; asynchronous: always), so the allocation's churn is not re-planned pair by pair."""
         if self.config.contracts not in ("pair", "all"):
             return False
+        ids = [t.id for t in self.problem.tasks]
+        if self.holdings() != tuple(ids[t] for t in self.scheduler.route):
+            return False  # a task in hand (a rover measuring) is in the offer but out of the schedule
         tok = self.holding
         return self.sync is Sync.ASYNC or (tok is not None and not getattr(tok, "op_left", True))
 
@@ -104,12 +108,14 @@ class ExchangeContracts:
         return self._affordable(float(self.scheduler.exchange_costs(give, np.array(js))[0]), award.price)
 
     def _restore(self, award: Award, js: list[int]) -> bool:
-        """A refused pair contract of ours: hold the route we had before it again (False: not one)."""
+        """A refused pair contract of ours: hold the route we had before it again, if we hold what we held then
+        but the tasks sold (False: not a pair, or our tasks changed since, as they may when nothing was to
+        come back and we were not locked: the caller inserts the tasks)."""
         pending = self.awaiting.pop(award.award, None)  # a refused swap or pair: nothing comes back
         if pending is None or not pending[3]:
             return False
         index = self.problem.task_index
-        if set(self.scheduler.route) | set(js) != {index[t] for t in pending[3]}:  # pragma: no cover - locked
+        if set(self.scheduler.route) | set(js) != {index[t] for t in pending[3]}:
             return False
         self.scheduler.adopt([index[t] for t in pending[3]])
         return True
@@ -139,6 +145,8 @@ class ExchangeContracts:
         held = tuple(ids[t] for t in self.scheduler.route)
         base = self.scheduler.cost()
         side: dict[tuple[str, ...], float] = {}
+        if set(rec.offered) != set(held):
+            return None  # the offer was not our schedule (or it changed since): no split of it fits
         for bid in rec.bids.values():
             for new_a, _, _ in bid.pairs:
                 if new_a not in side and all(t in index for t in new_a):
@@ -157,9 +165,21 @@ class ExchangeContracts:
         else:
             self.scheduler.adopt([index[t] for t in mine])
         award = self.send_award(rec, buyer, sold[0], price, sold[1:], exchange=back, route=theirs)
-        if back:
-            self.awaiting[award.award] = (buyer, back, mine, before)
+        self.awaiting[award.award] = (buyer, back, mine, before)  # locked only if something comes back
         return award
+
+    def award_taken(self, award: Award) -> None:
+        """A pair award of ours with nothing to come back was taken: the contract is complete."""
+        pending = self.awaiting.get(award.award)
+        if pending is not None and not pending[1]:
+            del self.awaiting[award.award]
+
+    def forget_awaiting(self, peer: str | None = None) -> None:
+        """Stop waiting for what ``peer`` (every peer: ``None``) was to give back: it was declared dead, and
+        the OpTrader takes back what it held, its return awards' tasks among them."""
+        for award_id, pending in list(self.awaiting.items()):
+            if peer is None or pending[0] == peer:
+                del self.awaiting[award_id]
 
     def _best_swap(self, rec: AuctionRecord) -> tuple[str, str, str, float, float] | None:
         """The most profitable swap offered in ``rec``, its own side priced exactly now."""

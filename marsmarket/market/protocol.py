@@ -260,6 +260,9 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
         """Hold the task of ``award`` again after it was refused."""
         raise NotImplementedError
 
+    def award_taken(self, award: Award) -> None:
+        """The buyer took ``award`` (its acknowledgement arrived)."""
+
     def holdings(self) -> tuple[str, ...]:
         """Ids of the tasks this trader holds now."""
         raise NotImplementedError
@@ -289,8 +292,10 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
             self.account.credit(award.award, award.label, award.buyer, award.price)
             self.take_back(award)
             self.change("back", award)
-        elif self.parked is not None:
-            self.change("ack", award)  # taken while the market was parked: it must trade again
+        else:
+            self.award_taken(award)
+            if self.parked is not None:
+                self.change("ack", award)  # taken while the market was parked: it must trade again
         if not self.outbox and self._settled is not None:
             done, self._settled = self._settled, None
             done()

@@ -288,7 +288,7 @@ class RoboTrader(ExchangeContracts, MarketTrader):
                 else:
                     cost = float(self.scheduler.add_costs(np.array(js, dtype=np.intp))[0])
                 ok = self._affordable(cost, award.price) or (award.mandatory and cost < np.inf)
-            if not ok or (award.seller in self.dead and not award.answers):
+            if not ok or award.seller in self.dead:  # a dead seller's tasks, return awards too, are re-sold
                 self.rejected_awards.add(award.award)
                 self.send(award.seller, reject)
                 return

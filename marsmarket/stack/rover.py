@@ -186,6 +186,7 @@ class RoverAgent(RoboTrader):
                     self.account.credit(award.award, award.task, award.buyer, award.price)
                     self.take_back(award)
                     self.change("back", award)
+                self.forget_awaiting(gone)  # what it was to give back is re-sold with the rest of its tasks
         self.send(self.team.op, RoverDownAck(gone, self.name, msg.n))
 
     def _drop_everything(self) -> None:
@@ -195,6 +196,7 @@ class RoverAgent(RoboTrader):
             self.account.credit(award.award, award.task, award.buyer, award.price)  # void: refund
         for j in list(self.scheduler.route):
             self.scheduler.remove(j)
+        self.forget_awaiting()
         self.committed = None
         ex = self.executive
         if self.current is not None and ex is not None:

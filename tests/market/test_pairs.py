@@ -9,6 +9,7 @@ from marsmarket.bus.sim import Faults
 from marsmarket.market import MarketConfig, MarketSession
 from marsmarket.market.messages import WIRE_TYPES, Award, AwardAck, AwardReject, Bid, CallForBids, YourTurn
 from marsmarket.market.pairs import best_pair, pair_offer, pair_parts
+from marsmarket.market.protocol import AuctionRecord
 from marsmarket.problem import Problem, Rover, Task
 from marsmarket.scenarios import mars
 from verify.invariants import MarketInvariants
@@ -166,3 +167,61 @@ def test_a_pair_lock_survives_a_journal_round_trip() -> None:
     fresh = MarketSession(FIELD, "otnorm", 1, config=PAIR).robots[0]
     fresh.recover(a.stable())
     assert fresh.awaiting == a.awaiting and fresh.locked()
+
+
+def test_a_refused_pair_with_nothing_coming_back_never_leaves_the_seller_dearer() -> None:
+    """A pair sale with nothing to come back, refused: the seller holds its old route again (not the new route
+    with the tasks inserted back, which could cost more than before the sale)."""
+    tried = 0
+    for seed in range(40):
+        p = mars(seed, rocks=6, rovers=2)
+        s = MarketSession(p, "otnorm", 1, seed, config=PAIR, initial={"r1": [t.id for t in p.tasks], "r2": []})
+        a, b = s.robots
+        a.send = lambda to, msg: None  # type: ignore[method-assign]
+        props = pair_offer(p, b.scheduler, CallForBids(1, a.name, a.holdings(), 1e9, pairs=True), 0.01)
+        rec = AuctionRecord(1, a.name, 0.0, 1e9, a.holdings(), pairs=True)
+        rec.bids[b.name] = Bid(1, b.name, (), pairs=props)
+        pair = a._best_pair(rec) if props else None
+        if pair is None or pair[2]:
+            continue
+        tried += 1
+        before, cost = a.holdings(), a.scheduler.cost()
+        award = a._sell_pair(rec, pair)
+        assert not a.locked()  # nothing to wait for
+        a.outbox.pop(award.award)
+        a.take_back(award)
+        assert a.holdings() == before and a.scheduler.cost() <= cost + 1e-9 and not a.awaiting
+    assert tried > 10
+
+
+def test_a_pair_with_nothing_coming_back_is_forgotten_once_taken() -> None:
+    """The seller keeps what it needs to undo a pair sale only until the buyer's acknowledgement."""
+    s = MarketSession(FIELD, "otnorm", 1, config=PAIR, initial=PLACED)
+    a, b = s.robots
+    a.send = lambda to, msg: None  # type: ignore[method-assign]
+    rec = AuctionRecord(1, a.name, 0.0, 1e9, a.holdings(), pairs=True)
+    rec.bids[b.name] = Bid(1, b.name, (), pairs=pair_offer(FIELD, b.scheduler, _call(a), 0.01))
+    pair = a._best_pair(rec)
+    assert pair is not None
+    award = a._sell_pair(rec, pair)
+    assert award.award in a.awaiting and not a.locked()
+    a._on_answer(award.award, "taken")
+    assert not a.awaiting
+
+
+def _call(a: object) -> CallForBids:
+    return CallForBids(1, a.name, a.holdings(), 1e9, pairs=True)  # type: ignore[attr-defined]
+
+
+def test_an_offer_that_is_not_the_schedule_gets_no_pair_sale() -> None:
+    """A trader whose offer differs from its schedule (a rover measuring a task it took out of it) invites no
+    pair proposals, and sells none made on another route."""
+    s = MarketSession(FIELD, "otnorm", 1, config=PAIR, initial=PLACED)
+    a, b = s.robots
+    a.holding = YourTurn(1, "op", 4, "op", a.name, op_left=False)
+    assert a.pair_calls()
+    a.holdings = lambda: ("t0", *PLACED["r1"])  # type: ignore[method-assign]
+    assert not a.pair_calls()
+    rec = AuctionRecord(1, a.name, 0.0, 1e9, ("t1", *PLACED["r1"][1:], "t50"), pairs=True)
+    rec.bids[b.name] = Bid(1, b.name, (), pairs=((("t1", "t2", "t3"), ("t97", "t98", "t99"), 1.0),))
+    assert a._best_pair(rec) is None
