@@ -65,6 +65,18 @@ def test_a_responder_that_no_longer_holds_the_task_refuses_the_whole_swap() -> N
     assert [type(m) for m in sent] == [AwardReject, AwardReject]
 
 
+def test_a_responder_refuses_a_swap_for_a_task_it_gave_back() -> None:
+    """A task a rover gave back (it cannot do it after all) is never taken again, not even in a swap that pays."""
+    s = MarketSession(FIELD, "otnorm", 1, config=SWAP, initial=PLACED)
+    b = s.robots[1]
+    sent: list[object] = []
+    b.send = lambda to, msg: sent.append(msg)  # type: ignore[method-assign]
+    b.refuses.add("rock-01")
+    before = b.scheduler.route
+    b.on_award(Award("r1#9", 1, "r1", b.name, "rock-01", 1e6, exchange=("rock-03",)))
+    assert b.scheduler.route == before and not b.outbox and [type(m) for m in sent] == [AwardReject]
+
+
 def test_a_responder_takes_a_swap_in_one_step_and_answers_copies_alike() -> None:
     """Taken: the task given back leaves the route as the other arrives, in one return award; copies are acked."""
     s = MarketSession(FIELD, "otnorm", 1, config=SWAP, initial=PLACED)
