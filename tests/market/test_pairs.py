@@ -225,3 +225,12 @@ def test_an_offer_that_is_not_the_schedule_gets_no_pair_sale() -> None:
     rec = AuctionRecord(1, a.name, 0.0, 1e9, ("t1", *PLACED["r1"][1:], "t50"), pairs=True)
     rec.bids[b.name] = Bid(1, b.name, (), pairs=((("t1", "t2", "t3"), ("t97", "t98", "t99"), 1.0),))
     assert a._best_pair(rec) is None
+
+
+def test_a_proposal_naming_an_unknown_task_is_ignored_not_fatal() -> None:
+    """A hostile or corrupt pair proposal (a task id the problem does not have) sells nothing and raises nothing."""
+    s = MarketSession(FIELD, "otnorm", 1, config=PAIR, initial=PLACED)
+    a = s.robots[0]
+    rec = AuctionRecord(1, a.name, 0.0, 1e9, a.holdings(), pairs=True)
+    rec.bids["r2"] = Bid(1, "r2", (), pairs=((("t1", "t2", "t3", "nope"), ("t97", "t98", "t99"), -50.0),))
+    assert a._best_pair(rec) is None
