@@ -35,7 +35,6 @@ __all__ = ["PATIENCE", "pair_split"]
 
 #: The iterated local search stops after this many kicks in a row that found nothing shorter.
 PATIENCE = 12
-_FAR = 1e12  # the two rovers' positions are never joined
 _TOL = 1e-9
 _BRIDGE = 11  # from this many nodes between the rovers a kick is a double bridge, below a restart
 
@@ -97,7 +96,6 @@ def pair_split(
     m[:n, :n] = dist[np.ix_(tasks, tasks)]
     m[s, :n] = m[:n, s] = start_a[tasks]
     m[e, :n] = m[:n, e] = start_b[tasks]
-    m[s, e] = m[e, s] = _FAR
     q = np.array([s, *range(len(a)), z, *range(n - 1, len(a) - 1, -1), e], dtype=np.intp)
     old = _length(m, q)
     q = descend(m, q, None)

@@ -234,3 +234,23 @@ def test_a_proposal_naming_an_unknown_task_is_ignored_not_fatal() -> None:
     rec = AuctionRecord(1, a.name, 0.0, 1e9, a.holdings(), pairs=True)
     rec.bids["r2"] = Bid(1, "r2", (), pairs=((("t1", "t2", "t3", "nope"), ("t97", "t98", "t99"), -50.0),))
     assert a._best_pair(rec) is None
+
+
+def test_a_busy_bidder_prices_its_proposal_at_its_cost_change_and_a_large_epsilon_stops_it() -> None:
+    """The price is the change of the bidder's own cost (not its new cost) + epsilon; a split that gains no
+    more than epsilon is not proposed."""
+    placed = {"r1": ["t1", "t2", "t97", "t98", "t99"], "r2": ["t3"]}
+    s = MarketSession(FIELD, "otnorm", 1, config=PAIR, initial=placed)
+    a, b = s.robots
+    call = CallForBids(1, a.name, a.holdings(), 1e9, pairs=True)
+    ((_, new_b, price),) = pair_offer(FIELD, b.scheduler, call, 0.5)
+    k, index = FIELD.rover_index["r2"], FIELD.task_index
+    change = FIELD.route_cost(k, [index[t] for t in new_b]) - FIELD.route_cost(k, [index["t3"]])
+    assert price == pytest.approx(change + 0.5)
+    assert pair_offer(FIELD, b.scheduler, call, 1e6) == ()
+
+
+def test_a_proposal_that_gains_exactly_nothing_is_not_sold() -> None:
+    """Only a contract that lowers the two routes' cost is sold: a zero profit is no profit."""
+    bids = {"r2": Bid(1, "r2", (), pairs=((("a",), ("b",), 2.0),))}
+    assert best_pair(bids, ("a", "b"), {("a",): -2.0}) is None

@@ -103,3 +103,9 @@ def test_order_cost_of_a_task_the_rover_cannot_do_is_infinite_and_adopt_refuses_
     assert s.order_cost([0]) == np.inf
     with pytest.raises(ValueError, match="cannot take"):
         s.adopt([0])
+
+
+def test_a_lone_task_goes_to_the_rover_it_is_nearer() -> None:
+    """One task held by the far rover moves to the near one (the descent tries both sides of the free node)."""
+    p = _field([(9.0, 0.0)], (0.0, 0.0), (10.0, 0.0))
+    assert pair_split(p.start_dist[0], p.start_dist[1], p.dist, [0], []) == ([], [0])
