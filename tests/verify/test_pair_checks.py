@@ -54,3 +54,31 @@ def test_a_take_is_exactly_the_route_with_its_return_award() -> None:
     alone = Award("a#2", 1, "a", "b", "far", 1.01, route=("far",))
     assert pair_take_violations(P, alone, (), (1,), None) == []
     assert _kinds(pair_take_violations(P, alone, (), (1,), back)) == ["pair_split"]
+
+
+def test_rounding_noise_is_no_wrong_price_but_a_gain_below_epsilon_is_reported() -> None:
+    """A price off by float noise matches its quote; a proposal gaining less than epsilon is an epsilon violation."""
+    noisy = Bid(1, "b", (), pairs=((("near",), ("far",), 1.01 + 1e-10),))
+    assert pair_bid_violations(P, CALL, noisy, [()], 0.01) == []
+    # b takes far (its cost +1) and a keeps near: a saves 8; an epsilon of 7.5 leaves a gain of 7 < epsilon
+    small = Bid(1, "b", (), pairs=((("near",), ("far",), 8.5),))
+    assert _kinds(pair_bid_violations(P, CALL, small, [()], 7.5)) == ["epsilon"]
+    award = Award("a#1", 1, "a", "b", "far", 8.5, route=("far",))
+    assert _kinds(pair_sale_violations(P, award, small, (0, 1), (0,), 7.5)) == ["epsilon"]
+
+
+def test_a_seller_waiting_for_tasks_back_must_have_spliced_exactly_what_it_sold() -> None:
+    """With tasks to come back, the seller's route at the sale is its old route less what it sold, in order."""
+    three = Problem((Rover("a", 0.0, 0.0), Rover("b", 10.0, 0.0)),
+                    (Task("near", 1.0, 0.0), Task("far", 9.0, 0.0), Task("mid", 5.0, 0.0)))  # fmt: skip
+    bid = Bid(1, "b", (), pairs=((("near", "far"), ("mid",), -3.0),))  # a sells mid, takes far back
+    award = Award("a#1", 1, "a", "b", "mid", -3.0, exchange=("far",), route=("mid",))
+    assert "pair" not in _kinds(pair_sale_violations(three, award, bid, (0, 2), (0,), 0.01))
+    assert "pair" in _kinds(pair_sale_violations(three, award, bid, (0, 2), (2,), 0.01))  # kept mid, not near
+
+
+def test_a_buyer_giving_back_a_task_it_never_held_is_reported() -> None:
+    """What a buyer gives back in a pair must have been its own before it took the proposal."""
+    award = Award("a#1", 1, "a", "b", "far", 1.01, exchange=("near",), route=("far",))
+    back = Award("b#1", 0, "b", "a", "near", 0.0, mandatory=True, answers="a#1")
+    assert _kinds(pair_take_violations(P, award, (), (1,), back)) == ["pair_split"]
