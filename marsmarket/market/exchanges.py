@@ -9,6 +9,7 @@ receives is one it can take, which one it sells, and how it commits, waits
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -54,20 +55,8 @@ class ExchangeContracts:
 
         def _affordable(self, cost: float, price: float) -> bool: ...
         def holdings(self) -> tuple[str, ...]: ...
-        def send_award(
-            self,
-            rec: AuctionRecord | None,
-            buyer: str,
-            task: str,
-            price: float,
-            bundle: tuple[str, ...] = (),
-            *,
-            mandatory: bool = False,
-            give_back: bool = False,
-            exchange: tuple[str, ...] = (),
-            answers: str = "",
-            route: tuple[str, ...] = (),
-        ) -> Award: ...
+
+        send_award: Callable[..., Award]  # Trader.send_award
 
     def locked(self) -> bool:
         """Whether a swap of this trader waits for the task it gets back (it then sells, bids and takes

@@ -159,6 +159,17 @@ def _children(pid: int) -> set[int]:
     return out
 
 
+def _wait_children(pid: int, n: int) -> set[int]:
+    """The child processes of ``pid`` once there are ``n`` of them (at most a minute)."""
+    kids: set[int] = set()
+    for _ in range(600):
+        kids = _children(pid)
+        if len(kids) == n:
+            break
+        time.sleep(0.1)
+    return kids
+
+
 def _alive(pid: int) -> bool:
     try:
         with open(f"/proc/{pid}/stat") as fh:
@@ -172,12 +183,7 @@ def test_ctrl_c_stops_every_process_it_started(tmp_path: Path) -> None:
     argv = [sys.executable, "-m", "marsmarket", "fleet", "--rocks", "6", "--rovers", "3", "--execute", "-q"]
     fleet = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=tmp_path)
     try:
-        kids: set[int] = set()
-        for _ in range(600):  # until the OpTrader and the three rovers run (at most a minute)
-            kids = _children(fleet.pid)
-            if len(kids) == 4:
-                break
-            time.sleep(0.1)
+        kids = _wait_children(fleet.pid, 4)  # until the OpTrader and the three rovers run
         assert len(kids) == 4
         time.sleep(1.0)
         fleet.send_signal(signal.SIGINT)
@@ -284,12 +290,7 @@ def test_a_rover_killed_by_someone_else_ends_the_run_naming_it(tmp_path: Path) -
     argv = [sys.executable, "-m", "marsmarket", "fleet", "--rocks", "4", "--rovers", "2", "--execute", "-q"]
     fleet = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=tmp_path)
     try:
-        kids: set[int] = set()
-        for _ in range(600):  # until the OpTrader and the two rovers run (at most a minute)
-            kids = _children(fleet.pid)
-            if len(kids) == 3:
-                break
-            time.sleep(0.1)
+        kids = _wait_children(fleet.pid, 3)  # until the OpTrader and the two rovers run
         r2 = [k for k in kids if b"\0rover\0r2\0" in Path(f"/proc/{k}/cmdline").read_bytes()]
         assert len(r2) == 1
         time.sleep(3.0)  # the market opens (its events show the mission time of the death)
