@@ -254,3 +254,22 @@ def test_a_proposal_that_gains_exactly_nothing_is_not_sold() -> None:
     """Only a contract that lowers the two routes' cost is sold: a zero profit is no profit."""
     bids = {"r2": Bid(1, "r2", (), pairs=((("a",), ("b",), 2.0),))}
     assert best_pair(bids, ("a", "b"), {("a",): -2.0}) is None
+
+
+def test_forgetting_a_peer_drops_only_what_it_owed() -> None:
+    """A peer declared dead releases the contracts waiting on it; contracts with others stay; none: all go."""
+    s = MarketSession(FIELD, "otnorm", 1, config=PAIR, initial=PLACED)
+    a = s.robots[0]
+    a.awaiting = {"r1#1": ("r2", ("t50",), (), ()), "r1#2": ("r3", ("t51",), (), ())}
+    a.forget_awaiting("r2")
+    assert list(a.awaiting) == ["r1#2"]
+    a.forget_awaiting()
+    assert not a.awaiting
+
+
+def test_no_proposal_on_a_call_naming_a_task_twice_or_one_of_the_bidders() -> None:
+    """A call that is not a route of other tasks than the bidder's own gets no pair proposal."""
+    s = MarketSession(FIELD, "otnorm", 1, config=PAIR, initial={"r1": PLACED["r1"][:-1], "r2": ["t99"]})
+    b = s.robots[1]
+    for tasks in (("t1", "t1", "t97"), ("t1", "t99"), ("t1", "unknown")):
+        assert pair_offer(FIELD, b.scheduler, CallForBids(1, "r1", tasks, 1e9, pairs=True), 0.01) == ()

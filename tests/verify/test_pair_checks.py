@@ -82,3 +82,11 @@ def test_a_buyer_giving_back_a_task_it_never_held_is_reported() -> None:
     award = Award("a#1", 1, "a", "b", "far", 1.01, exchange=("near",), route=("far",))
     back = Award("b#1", 0, "b", "a", "near", 0.0, mandatory=True, answers="a#1")
     assert _kinds(pair_take_violations(P, award, (), (1,), back)) == ["pair_split"]
+
+
+def test_the_price_tolerance_is_relative_to_the_cost() -> None:
+    """On long tasks (costs of ~1000 s) a price a few nanoseconds off its quote is float noise, not a wrong price."""
+    slow = Problem((Rover("a", 0.0, 0.0), Rover("b", 10.0, 0.0)),
+                   (Task("near", 1.0, 0.0, duration=1000.0), Task("far", 9.0, 0.0, duration=1000.0)))  # fmt: skip
+    bid = Bid(1, "b", (), pairs=((("near",), ("far",), 1001.01 + 1e-8),))
+    assert pair_bid_violations(slow, CALL, bid, [()], 0.01) == []
