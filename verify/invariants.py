@@ -317,7 +317,7 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
         if taken:  # the buyer took it now
             self.stats["takes"] += 1
             self._extend(commitment_violations(session.problem, buyer, award, before, after, session.config.epsilon))
-            self.stats["bundle_takes"] += bool(award.bundle) and not award.route
+            self.stats["bundle_takes"] += bool(award.bundle) and not (award.route or award.answers)
             trade = self._awards.get(award.answers, award)  # a return award is part of its swap
             if award.route or award.exchange:  # a pair or swap: its return award must be out now
                 back = next((a for a in buyer.outbox.values() if a.answers == award.award), None)
