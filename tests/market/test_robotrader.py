@@ -129,3 +129,19 @@ def test_a_sale_in_the_asynchronous_market_is_counted_on_the_probe() -> None:
     sent.clear()
     r.receive(Envelope(0, s.op.name, r.name, Probe(0, s.op.name, 5, s.op.name, r.name), s.sim.now, s.sim.now))
     assert [(m.changes, m.quiet) for m in sent if isinstance(m, Probe)] == [(1, 0)]
+
+
+def test_a_bundle_the_seller_no_longer_holds_whole_is_not_sold() -> None:
+    """At clearing, a bundle offered whole of which the seller now holds only part gets no reserve, and a
+    bid on it wins nothing."""
+    from marsmarket.market.protocol import AuctionRecord
+
+    cfg = MarketConfig(contracts="bundle")
+    s = MarketSession(mars(0, rocks=6, rovers=3), "otnorm", 1, config=cfg, initial={"r1": ["rock-01"]})
+    r = s.robots[0]
+    sent = _sent(r)
+    pair = ("rock-01", "rock-02")
+    rec = AuctionRecord(1, r.name, 0.0, 8.0, pair, bundles=(pair,))
+    rec.bids["r2"] = Bid(1, "r2", (), ((pair, -1e6),))
+    r.clear(rec)
+    assert rec.bundle_reserves == {} and not rec.awards and not sent and r.holdings() == ("rock-01",)
