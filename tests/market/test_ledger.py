@@ -61,3 +61,17 @@ def test_rounding_noise_relative_to_the_books_still_balances(paid: float, noise:
     led["op"].debit("a", "t", "r1", paid)
     led["r1"].credit("a", "t", "op", paid + noise * max(1.0, paid))
     assert led.balanced()
+
+
+def test_a_bundle_award_is_booked_under_every_task_it_moved() -> None:
+    """Each side books a bundle award under its tasks joined by '+' (the fleet's reports list these entries)."""
+    from marsmarket.market import MarketConfig, MarketSession
+    from marsmarket.scenarios import mars
+
+    s = MarketSession(mars(0, rocks=20, rovers=4), "otnorm", 3, 0, config=MarketConfig(contracts="bundle",
+                      clearing="combinatorial"))  # fmt: skip
+    s.run()
+    ids = {t.id for t in s.problem.tasks}
+    labels = [e.task for t in s.traders.values() for e in t.account.entries]
+    assert any("+" in label for label in labels)
+    assert all(isinstance(label, str) and set(label.split("+")) <= ids for label in labels)
