@@ -90,29 +90,11 @@ def _two_per_bidder(bids: Mapping[str, Bid], offered: Sequence[str], mapa: int, 
     return first + more
 
 
-def _no_reserve(
-    bids: Mapping[str, Bid], reserves: Mapping[str, float], index: Mapping[str, int], bundles: object = None
-) -> object:
-    offers = [(p, b, t) for b, bid in bids.items() for t, p in bid.prices if t in reserves]
-    if not offers:
-        return None
-    p, b, t = min(offers)
-    return b, (t,), p
-
-
 def test_planted_second_award_to_one_bidder_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
     """An OpTrader that awards two tasks to one bidder violates one-per-bidder."""
     monkeypatch.setattr(optrader, "clear_optrader", _two_per_bidder)
     with pytest.raises(InvariantViolation, match=r"one_per_bidder|mapa"):
         MarketSession(mars(0, rocks=8, rovers=3), "nrta", 3, monitor=MarketInvariants(strict=True)).run()
-
-
-def test_planted_skipped_reserve_check_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A RoboTrader selling at or above its reserve is caught."""
-    monkeypatch.setattr(robotrader, "clear_robotrader", _no_reserve)
-    mon = MarketInvariants()
-    MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1, config=FAST, monitor=mon).run()
-    assert "reserve" in {v.kind for v in mon.violations}
 
 
 def test_planted_free_epsilon_is_caught() -> None:

@@ -24,6 +24,14 @@ def _below_any_reserve(
     return b, (t,), p
 
 
+def test_planted_skipped_reserve_check_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A RoboTrader selling at or above its reserve is caught."""
+    monkeypatch.setattr(robotrader, "clear_robotrader", _below_any_reserve)
+    mon = MarketInvariants()
+    MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1, monitor=mon).run()
+    assert "reserve" in {v.kind for v in mon.violations}
+
+
 @pytest.mark.parametrize(("pricing", "kind"), [("insertion", "epsilon"), ("whistling", "trade_gain")])
 def test_a_sale_that_does_not_pay_is_caught_by_its_estimate_and_its_real_travel(
     monkeypatch: pytest.MonkeyPatch, pricing: str, kind: str
