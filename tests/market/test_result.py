@@ -102,3 +102,18 @@ def test_a_market_with_nothing_to_sell_ends_after_one_quiet_round(mode: Mode, sy
     ring = TurnRules(session.mode, session.team).ring if sync == "round-robin" else session.team.members
     assert res.quiescent and res.auctions == 0 and res.awards == 0
     assert res.turns == len(ring) and res.rounds == 1
+
+
+def test_the_summary_names_non_paper_rules_and_the_rovers_used() -> None:
+    """The summary line says clearing, contracts and pricing only when they are not the paper's, and counts the
+    rovers that have a route."""
+    p = mars(0, rocks=8, rovers=3)
+    paper = run_market(p, "otnorm", 1, seed=0).summary()
+    assert "contracts" not in paper and "pricing" not in paper
+    res = run_market(p, "otnorm", 1, seed=0, config=MarketConfig(contracts="pair"))
+    text = res.summary()
+    assert "clearing paper, contracts pair" in text and "pricing" not in text
+    used = sum(1 for seq in res.plan.routes.values() if seq)
+    assert f"{used}/3 rovers used" in text
+    whistling = run_market(p, "otnorm", 1, seed=0, config=MarketConfig(pricing="whistling")).summary()
+    assert "pricing whistling" in whistling and "contracts" not in whistling
