@@ -10,6 +10,7 @@ import marsmarket.market.robotrader as robotrader
 from marsmarket.market import MarketConfig, MarketSession
 from marsmarket.market.messages import Bid
 from marsmarket.scenarios import mars
+from marsmarket.scheduling.scheduler import SchedulerSpec
 from verify import MarketInvariants
 
 
@@ -28,7 +29,8 @@ def test_planted_skipped_reserve_check_is_caught(monkeypatch: pytest.MonkeyPatch
     """A RoboTrader selling at or above its reserve is caught."""
     monkeypatch.setattr(robotrader, "clear_robotrader", _below_any_reserve)
     mon = MarketInvariants()
-    MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1, monitor=mon).run()
+    cfg = MarketConfig(scheduler=SchedulerSpec("insertion"), max_rounds=200)  # such sales never end by themselves
+    MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1, config=cfg, monitor=mon).run()
     assert "reserve" in {v.kind for v in mon.violations}
 
 
