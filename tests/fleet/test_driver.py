@@ -170,6 +170,15 @@ def _wait_children(pid: int, n: int) -> set[int]:
     return kids
 
 
+def _assert_gone(kids: set[int]) -> None:
+    """Every one of ``kids`` has exited (waiting at most 10 s)."""
+    for _ in range(100):
+        if not any(_alive(k) for k in kids):
+            break
+        time.sleep(0.1)
+    assert not [k for k in kids if _alive(k)]
+
+
 def _alive(pid: int) -> bool:
     try:
         with open(f"/proc/{pid}/stat") as fh:
@@ -189,11 +198,7 @@ def test_ctrl_c_stops_every_process_it_started(tmp_path: Path) -> None:
         fleet.send_signal(signal.SIGINT)
         _, err = fleet.communicate(timeout=60)
         assert fleet.returncode == 130 and b"interrupted" in err
-        for _ in range(100):
-            if not any(_alive(k) for k in kids):
-                break
-            time.sleep(0.1)
-        assert not [k for k in kids if _alive(k)]
+        _assert_gone(kids)
     finally:
         if fleet.poll() is None:
             fleet.kill()
@@ -299,11 +304,7 @@ def test_a_rover_killed_by_someone_else_ends_the_run_naming_it(tmp_path: Path) -
         lines = err.decode().strip().splitlines()
         assert fleet.returncode == 1 and len(lines) == 1, lines
         assert lines[0].startswith("marsmarket: error: fleet: rover r2 was killed by SIGKILL at ")
-        for _ in range(100):
-            if not any(_alive(k) for k in kids):
-                break
-            time.sleep(0.1)
-        assert not [k for k in kids if _alive(k)]
+        _assert_gone(kids)
     finally:
         if fleet.poll() is None:
             fleet.kill()
