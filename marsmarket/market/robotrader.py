@@ -88,9 +88,9 @@ class RoboTrader(ExchangeContracts, MarketTrader):
     def take_back(self, award: Award) -> None:
         index = self.problem.task_index
         js = [index[t] for t in award.tasks]
-        if self._restore(award, js):
+        if self._restore(award, js):  # a refused pair: the route it had before
             pass
-        elif award.bundle and len(award.tasks) <= 3:
+        elif award.bundle and len(award.tasks) <= 3:  # the exact insertion of the chain
             self.scheduler.add_bundle(js)
         else:
             for j in js:
@@ -301,12 +301,11 @@ class RoboTrader(ExchangeContracts, MarketTrader):
     def _take(self, award: Award, js: list[int]) -> None:
         """Take ``award`` (its tasks ``js``); a swap proposal gives its ``exchange`` back at once."""
         self.seen_awards.add(award.award)
-        if self._take_exchange(award, js):
-            pass
-        elif award.bundle:
-            self.scheduler.add_bundle(js)
-        else:
-            self.scheduler.add(js[0])
+        if not self._take_exchange(award, js):  # not a swap or pair: a single task or a bundle
+            if award.bundle:
+                self.scheduler.add_bundle(js)
+            else:
+                self.scheduler.add(js[0])
         self.account.credit(award.award, award.label, award.seller, award.price)
         if award.answers:  # ownership changed here outside our turn: our next turn is not quiet
             self.awaiting.pop(award.answers, None)
