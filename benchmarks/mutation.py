@@ -226,6 +226,17 @@ def coverage_map(copy: Path, cache_dir: Path) -> dict[str, object]:
     return data
 
 
+def mirror_test(core: str) -> str:
+    """The test file of a core file: ``marsmarket/market/ledger.py`` -> ``tests/market/test_ledger.py``.
+
+    >>> mirror_test("verify/plans.py")
+    'tests/verify/test_plans.py'
+    """
+    parts = Path(core).parts
+    parts = parts[1:] if parts[0] == "marsmarket" else parts
+    return str(Path("tests", *parts[:-1], "test_" + parts[-1]))
+
+
 class Selector:
     """The tests to run for a mutant: those executing its lines, else those executing its enclosing scope."""
 
@@ -251,6 +262,9 @@ class Selector:
                 found = set().union(*(self.by_line.get((m.file, n), set()) for n in range(lo, hi + 1)))
                 if found:
                     break
+            # a default is read by generated code (a dataclass's __init__) that the tracer does not see:
+            # the module's own test file (the tests mirror the packages) checks it too
+            found |= {t for t in self.seconds if t.startswith(mirror_test(m.file) + "::")}
         if only is not None:
             found &= only
         return sorted(found, key=lambda t: (self.seconds[t], t))

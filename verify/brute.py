@@ -51,7 +51,7 @@ def brute_force(problem: Problem, objective: str = "minsum") -> tuple[float, Pla
     full = (1 << n) - 1
     tables = [path_costs(problem, k) for k in range(problem.n_rovers)]
     f = [float(x) for x in tables[0]]
-    choice: list[list[int]] = [list(range(full + 1))]  # subset given to rover 0
+    choice: list[list[int]] = []  # choice[k - 1][s]: the subset of s given to rover k (rover 0 takes the rest)
     for k in range(1, problem.n_rovers):
         c = tables[k]
         g = [math.inf] * (full + 1)
@@ -73,7 +73,7 @@ def brute_force(problem: Problem, objective: str = "minsum") -> tuple[float, Pla
     routes: list[list[int]] = [[] for _ in range(problem.n_rovers)]
     s = full
     for k in range(problem.n_rovers - 1, -1, -1):
-        t = choice[k][s] if k > 0 else s
+        t = choice[k - 1][s] if k > 0 else s
         routes[k] = best_order(problem, k, [j for j in range(n) if t >> j & 1])
         s ^= t
     return float(value), Plan.from_indices(problem, routes)

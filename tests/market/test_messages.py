@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from marsmarket.market.messages import Award, CallForBids, Probe, YourTurn, token_key
+from marsmarket.market.messages import Award, CallForBids, Probe, Quiescent, YourTurn, token_key
 
 
 def test_a_call_left_at_its_defaults_is_the_papers_call() -> None:
@@ -27,3 +27,9 @@ def test_a_fresh_token_starts_a_quiet_count_from_zero_with_the_optrader_busy() -
     probe = Probe(1, "op", 0, "op", "r1")
     assert (probe.quiet, probe.changes, probe.stalled, probe.turns, probe.rounds) == (0, 0, False, 0, 0)
     assert token_key(tok) == token_key(probe) == (1, "op", 0)
+
+
+def test_a_quiescence_announcement_left_at_its_defaults_is_a_real_one_with_nothing_counted() -> None:
+    """Not blocked by a trader that is down, and counting no turn and no round until told."""
+    q = Quiescent(1, "op", 0, "r1")
+    assert (q.blocked, q.turns, q.rounds) == (False, 0, 0)

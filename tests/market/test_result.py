@@ -66,6 +66,13 @@ def test_summary_and_json_report_the_run() -> None:
     }  # fmt: skip
 
 
+def test_a_results_repr_leaves_the_problem_out() -> None:
+    """The repr shows the plan and the counts, not the whole scenario it was run on."""
+    res = run_market(mars(seed=0, rocks=4, rovers=2), "otnorm", 1, 0)
+    text = repr(res)
+    assert text.startswith("MarketResult(plan=") and "Problem(" not in text and "mode='otnorm'" in text
+
+
 def test_summary_of_a_run_cut_short_says_what_is_left() -> None:
     """A run stopped by the round cap is NOT quiescent and lists the tasks still with the OpTrader."""
     res = run_market(mars(0, rocks=12, rovers=2), "otnorm", 1, config=MarketConfig(max_rounds=1))

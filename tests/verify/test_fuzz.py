@@ -116,7 +116,8 @@ def test_each_scenario_mutation_is_refused_exactly_when_it_says_so(fmt: str) -> 
 
 
 def test_the_judges_count_what_they_judge() -> None:
-    """Each judged file counts once, and once more as an input error when refused; valid files are ok."""
+    """Each judged file or command line counts once, and once more as an input error when refused; valid files
+    are ok, and the files hold what was written (text or bytes)."""
     from verify.fuzz import FUZZ
 
     good = write_input(DIR, "good.json", dump_json(BASE))
@@ -125,8 +126,9 @@ def test_the_judges_count_what_they_judge() -> None:
     before = dict(FUZZ)
     assert judge_scenario_file(good) == "ok" and judge_scenario_file(bad) == "input_error"
     assert judge_plan_file(plan) == "ok" and judge_plan_file(bad) == "input_error"
-    assert good.read_text() == dump_json(BASE)
+    assert judge_cli(["run", str(bad)], bad) == 2
+    assert good.read_text() == dump_json(BASE) and bad.read_bytes() == b"{"
     diff = {k: FUZZ[k] - before.get(k, 0) for k in FUZZ}
     assert {k: v for k, v in diff.items() if v} == {
-        "scenario": 2, "scenario_input_error": 1, "plan": 2, "plan_input_error": 1,
+        "scenario": 2, "scenario_input_error": 1, "plan": 2, "plan_input_error": 1, "cli": 1,
     }  # fmt: skip

@@ -62,6 +62,23 @@ def test_a_payment_nobody_received_is_a_ledger_violation() -> None:
     assert ledger_violations(s) == []
 
 
+def test_the_books_may_differ_by_rounding_relative_to_what_was_paid_never_by_more() -> None:
+    """The tolerance is ``tol`` times the total paid (at least 1): a millionth of a big sum is rounding, of a
+    small sum it is a missing payment."""
+    big = _session()
+    big.ledger["r1"].debit("x", "t0", "r2", 1000.0)
+    big.ledger["r2"].credit("x", "t0", "r1", 1000.0 - 1e-5)  # 1e-8 of what was paid
+    assert ledger_violations(big) == []
+    big.ledger["r2"].debit("y", "t2", "r1", 1e-2)  # now 1e-5 of it
+    assert [v.kind for v in ledger_violations(big)] == ["ledger"]
+    small = _session()
+    small.ledger["r1"].debit("x", "t0", "r2", 0.5)
+    small.ledger["r2"].credit("x", "t0", "r1", 0.5 - 1.5e-6)  # over tol x 1 even though 0.5 was paid
+    assert [v.kind for v in ledger_violations(small)] == ["ledger"]
+    small.ledger["r2"].credit("y", "t2", "r1", 1e-6)  # 0.5e-6 off: rounding
+    assert ledger_violations(small) == []
+
+
 def test_a_rover_without_the_instrument_or_a_buying_optrader_is_a_capability_violation() -> None:
     """A rover holding a task it lacks the instrument for, and an OpTrader that took an award, are reported."""
     s = _session()
