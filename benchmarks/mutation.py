@@ -74,7 +74,10 @@ CANDIDATE_TESTS = [
 ]
 # pytest's exit status -> outcome: 1 tests failed, 2 collection failed, 3 internal error, 4 a conftest
 # (the package) failed to import -- each is a kill; None is the timeout; 5 (no test ran) is an error.
-EXIT = {None: "hung", 0: "survived", 1: "killed", 2: "killed", 3: "killed", 4: "killed"}
+HUNG = 97  # a child's exit status when one test ran past its own CPU budget
+EXIT = {None: "hung", HUNG: "hung", 0: "survived", 1: "killed", 2: "killed", 3: "killed", 4: "killed"}
+#: CPU seconds a test may take under a mutant: this plus ``--timeout-factor`` x its traced (wall) time.
+TEST_FLOOR = 10.0
 STATUSES = ("killed", "hung", "survived", "uncovered", "equivalent", "error")
 EQUIVALENT = Path(__file__).with_name("mutation_equivalent.toml")
 PRELOAD = ["numpy", "scipy", "networkx", "highspy", "cvxpy", "ortools.sat.python.cp_model",
@@ -146,6 +149,27 @@ def _kill(pid: int) -> None:
     with contextlib.suppress(ProcessLookupError):
         os.killpg(pid, signal.SIGKILL)
     os.waitpid(pid, 0)
+
+
+class _Watchdog:
+    """A pytest plugin that ends the child as hung when one test uses more CPU than its budget.
+
+    A looping mutant is then caught on the test it loops in, after a few seconds, instead of at the
+    whole run's timeout.  CPU time (``ITIMER_PROF``), not wall time: a loaded machine does not make a
+    test overrun, and the tests' own ``SIGALRM`` timers are left alone.
+    """
+
+    def __init__(self, budgets: dict[str, float]) -> None:
+        self.budgets = budgets
+
+    def pytest_configure(self, config):  # type: ignore[no-untyped-def]
+        signal.signal(signal.SIGPROF, lambda signum, frame: os._exit(HUNG))  # in the child only
+
+    @pytest.hookimpl(hookwrapper=True)
+    def pytest_runtest_protocol(self, item, nextitem):  # type: ignore[no-untyped-def]
+        signal.setitimer(signal.ITIMER_PROF, self.budgets.get(item.nodeid, 60.0))
+        yield
+        signal.setitimer(signal.ITIMER_PROF, 0)
 
 
 class _Tracer:
@@ -300,12 +324,19 @@ def equivalent_why(m: Mutant, code: str, eqs: list[dict[str, str]]) -> str:
 
 
 def run(
-    muts: list[Mutant], sel: Selector, copies: list[Path], factor: float, floor: float, new: set[str] | None = None
+    muts: list[Mutant],
+    sel: Selector,
+    copies: list[Path],
+    factor: float,
+    floor: float,
+    new: set[str] | None = None,
+    check_equivalents: bool = False,
 ) -> list[Outcome]:
     """Run every mutant, ``len(copies)`` at a time; one outcome each, in the mutants' order.
 
     ``new``: run the mutants only against these tests (survivors of an earlier run, whose other tests
-    already passed on them: the tests are deterministic).
+    already passed on them: the tests are deterministic).  A mutant listed as equivalent is not run
+    unless ``check_equivalents`` (which shows whether the list has gone stale).
     """
     eqs = load_equivalents()
     sources = {f: (ROOT / f).read_text() for f in {m.file for m in muts}}
@@ -327,10 +358,14 @@ def run(
             if not tests:
                 out[i] = Outcome(m.file, m.line, m.change, code, "uncovered", 0, 0.0, why)
                 continue
+            if why and not check_equivalents:
+                out[i] = Outcome(m.file, m.line, m.change, code, "equivalent", 0, 0.0, why)
+                continue
             copy = free.pop()
             (copy / m.file).write_text(m.source)
             timeout = floor + factor * sum(sel.seconds[t] for t in tests)
-            pid = _fork(copy, tests, copy / "mutant.log")
+            budgets = {t: TEST_FLOOR + factor * sel.seconds[t] for t in tests}
+            pid = _fork(copy, tests, copy / "mutant.log", _Watchdog(budgets))
             busy[pid] = (i, copy, time.monotonic(), timeout, tests)
         for pid, (i, copy, t0, timeout, tests) in list(busy.items()):
             finished, status = os.waitpid(pid, os.WNOHANG)
@@ -414,6 +449,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="mutants run at once")
     ap.add_argument("--timeout-factor", type=float, default=2.0, help="timeout = floor + factor x traced test time")
     ap.add_argument("--timeout-floor", type=float, default=20.0, help="seconds")
+    ap.add_argument("--check-equivalents", action="store_true", help="run the mutants listed as equivalent too")
     ap.add_argument("--list", action="store_true", help="list the sampled mutants and stop")
     ap.add_argument("--json", type=Path, help="write every outcome here")
     ap.add_argument("--rerun", type=Path, help="a previous --json: run again only its survivors, keep the rest")
@@ -460,13 +496,14 @@ def main(argv: list[str] | None = None) -> int:
         if kept:
             print(f"  ({len(kept)} detected in {args.rerun} are kept, not run again)")
         t0 = time.perf_counter()
-        outcomes = kept + run(muts, sel, copies, args.timeout_factor, args.timeout_floor)
+        eq = args.check_equivalents
+        outcomes = kept + run(muts, sel, copies, args.timeout_factor, args.timeout_floor, None, eq)
         if again:
             before = args.cache / f"map-{old_map}.json"
             known = set(json.loads(before.read_text())["tests"]) if before.exists() else set()
             new = set(sel.seconds) - known
             print(f"  {len(again)} survivors of {args.rerun} run against the {len(new)} tests new since", flush=True)
-            outcomes += run(again, sel, copies, args.timeout_factor, args.timeout_floor, new)
+            outcomes += run(again, sel, copies, args.timeout_factor, args.timeout_floor, new, eq)
         report(outcomes)
         print(f"\n{len(muts)} mutants in {time.perf_counter() - t0:.0f} s")
         if args.json:

@@ -20,6 +20,17 @@ def test_clock_runs_callbacks_in_time_order() -> None:
     assert out == ["a", "b", "c"] and sim.now == 3.0 and sim.pending() == 1
 
 
+def test_next_time_is_the_earliest_callback_or_infinity() -> None:
+    """The time of the next callback, whichever order they were scheduled in; inf once none is left."""
+    sim = Simulation()
+    assert sim.next_time() == float("inf")
+    sim.call_at(4.0, lambda: None)
+    sim.call_at(2.5, lambda: None)
+    assert sim.next_time() == 2.5
+    assert sim.step() and sim.next_time() == 4.0
+    assert sim.step() and sim.next_time() == float("inf") and not sim.step()
+
+
 def _traffic(faults: Faults, n: int = 400) -> tuple[list[tuple[float, int, int]], SimBus]:
     sim = Simulation()
     bus = SimBus(sim, faults, latency=0.1)
@@ -56,7 +67,7 @@ def test_same_seed_same_deliveries() -> None:
 
 
 def test_down_parties_receive_nothing() -> None:
-    """Messages to a party marked down are dropped and reported to the observer."""
+    """Messages to a party marked down are dropped and reported to the observer, until it registers again."""
     drops: list[str] = []
 
     class Obs(BusObserver):
@@ -71,6 +82,10 @@ def test_down_parties_receive_nothing() -> None:
     bus.send("a", "b", 1)
     sim.run_until(1.0)
     assert got == [] and drops == ["down"]
+    bus.register("b", lambda env: got.append(env.message))  # a party registering (again) is up
+    bus.send("a", "b", 2)
+    sim.run_until(2.0)
+    assert got == [2] and drops == ["down"]
 
 
 @pytest.mark.parametrize("kw", [{"loss": 1.0}, {"duplicate": -0.1}, {"delay": -1.0}])

@@ -63,6 +63,17 @@ def test_rounding_noise_relative_to_the_books_still_balances(paid: float, noise:
     assert led.balanced()
 
 
+@given(st.floats(1e-3, 1.0))
+def test_on_books_under_one_second_the_tolerance_is_absolute(paid: float) -> None:
+    """Below 1 s of payments the tolerance is ``tol`` seconds, not ``tol`` times the books: a difference of
+    1.5 tol is an unsettled payment however small the books, 0.5 tol is rounding."""
+    for off, balanced in ((1.5e-6, False), (0.5e-6, True)):
+        led = Ledger(["op", "r1"])
+        led["op"].debit("a", "t", "r1", paid)
+        led["r1"].credit("a", "t", "op", paid - off)
+        assert led.balanced() is balanced
+
+
 def test_a_bundle_award_is_booked_under_every_task_it_moved() -> None:
     """Each side books a bundle award under its tasks joined by '+' (the fleet's reports list these entries)."""
     from marsmarket.market import MarketConfig, MarketSession

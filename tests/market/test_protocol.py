@@ -5,8 +5,17 @@ from __future__ import annotations
 import pytest
 
 from marsmarket.market import OPTRADER, MarketConfig, MarketMonitor, MarketSession
+from marsmarket.market.messages import Award, AwardAck, CallForBids, YourTurn
+from marsmarket.market.protocol import AuctionRecord
 from marsmarket.scenarios import mars
 from marsmarket.scheduling.scheduler import SchedulerSpec
+
+
+def test_an_auction_record_left_at_its_defaults_is_a_plain_single_task_auction() -> None:
+    """No bids, awards or reserves yet; cleared by price (not at random); no bundles, swaps or pairs."""
+    rec = AuctionRecord(1, "r1", 0.0, 8.0, ("a",))
+    assert (rec.bids, rec.awards, rec.reserves, rec.random) == ({}, [], {}, False)
+    assert (rec.bundles, rec.bundle_reserves, rec.swaps, rec.pairs) == ((), {}, False, False)
 
 
 class _CrashFirstSeller(MarketMonitor):
@@ -49,6 +58,102 @@ def test_timeouts_rise_to_a_round_trip_above_the_ack_timeout() -> None:
     assert s.run().quiescent
     timers = [t for trader in s.traders.values() for t in trader.timers.values()]
     assert timers and all(t.estimate > 2 * 1.5 for t in timers)
+
+
+def test_answers_to_single_sends_teach_the_timers_the_round_trip() -> None:
+    """With round trips (0.1 s) below the ack timeout, answers to messages sent once are samples: every
+    timer's smoothed round trip is the bus's, and its timeout stays at the floor."""
+    s = MarketSession(mars(1, rocks=6, rovers=3), "otnorm", 1, seed=1)
+    assert s.run().quiescent
+    timers = [t for trader in s.traders.values() for t in trader.timers.values()]
+    assert timers and all(t.srtt == pytest.approx(2 * s.config.latency) for t in timers)
+    assert all(t.estimate == s.config.ack_timeout for t in timers)
+
+
+class _Passes(MarketMonitor):
+    """Every token pass (sender, quiet count) and every award's seller, in order."""
+
+    def __init__(self) -> None:
+        self.log: list[tuple[str, str, int]] = []
+
+    def on_message(self, session, env) -> None:  # type: ignore[no-untyped-def]
+        if isinstance(env.message, YourTurn):
+            self.log.append(("token", env.sender, env.message.quiet))
+        elif isinstance(env.message, Award) and env.copy == 0:
+            self.log.append(("award", env.sender, 0))
+
+
+@pytest.mark.parametrize("mode", ["otrand", "otfirst", "otnorm", "otafter"])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_proving_quiet_round_starts_at_the_last_sale_not_at_its_buyer(mode: str, seed: int) -> None:
+    """A sale blackens the seller's token, but the buyer's take does not blacken the buyer's: the last token
+    passed with its quiet count reset is the last seller's."""
+    mon = _Passes()
+    cfg = MarketConfig(scheduler=SchedulerSpec("insertion"))
+    assert MarketSession(mars(seed, rocks=10, rovers=3), mode, 1, seed, config=cfg, monitor=mon).run().quiescent
+    last_seller = [who for kind, who, _ in mon.log if kind == "award"][-1]
+    resets = [who for kind, who, quiet in mon.log if kind == "token" and quiet == 0]
+    assert resets and resets[-1] == last_seller
+
+
+class _Log(MarketMonitor):
+    """Every message as (time, type, sender)."""
+
+    def __init__(self) -> None:
+        self.log: list[tuple[float, str, str]] = []
+
+    def on_message(self, session, env) -> None:  # type: ignore[no-untyped-def]
+        self.log.append((session.sim.now, type(env.message).__name__, env.sender))
+
+
+@pytest.mark.parametrize("mode", ["otnorm", "otafter"])
+def test_an_acknowledgement_reaching_a_parked_seller_wakes_the_market_at_once(mode: str) -> None:
+    """A buyer goes down with an award in flight, so the market parks blocked; once back it acknowledges,
+    and the seller starts the next epoch's token one bus latency later (not at its next retry)."""
+    mon = _Log()
+    s = MarketSession(mars(4, rocks=12, rovers=3), mode, 1, seed=4, monitor=mon)
+    s.start()
+    while not s.in_flight() and s.sim.step():
+        pass
+    award = s.in_flight()[0]
+    s.kill(award.buyer)
+    assert not s.run().quiescent
+    seen = len(mon.log)
+    s.revive(award.buyer)
+    assert s.run().quiescent
+    acked = next(t for t, kind, who in mon.log[seen:] if kind == AwardAck.__name__ and who == award.buyer)
+    token = next(t for t, kind, who in mon.log[seen:] if kind == YourTurn.__name__ and t >= acked)
+    assert token - acked <= 2 * s.config.latency
+
+
+class _Sent(MarketMonitor):
+    """Every first copy of a call for bids and of an award."""
+
+    def __init__(self) -> None:
+        self.calls: list[CallForBids] = []
+        self.awards: list[Award] = []
+
+    def on_message(self, session, env) -> None:  # type: ignore[no-untyped-def]
+        if env.copy == 0 and isinstance(env.message, CallForBids):
+            self.calls.append(env.message)
+        elif env.copy == 0 and isinstance(env.message, Award):
+            self.awards.append(env.message)
+
+
+def test_only_rovers_invite_exchanges_and_only_auctions_number_their_awards() -> None:
+    """With every contract on, rovers' calls invite swaps and pairs but the OpTrader's (it has no route to
+    exchange) never do; an award an auction made names it, a swap's return award (no auction) names 0."""
+    mon = _Sent()
+    s = MarketSession(mars(0, rocks=20, rovers=4), "otnorm", 1, 0, config=MarketConfig(contracts="all"), monitor=mon)
+    assert s.run().quiescent
+    op_calls = [c for c in mon.calls if c.auctioneer == OPTRADER]
+    rover_calls = [c for c in mon.calls if c.auctioneer != OPTRADER]
+    assert op_calls and not any(c.swaps or c.pairs for c in op_calls)
+    assert any(c.swaps for c in rover_calls) and any(c.pairs for c in rover_calls)
+    returns = [a for a in mon.awards if a.answers]
+    assert returns and all(a.auction == 0 for a in returns)
+    opened = {(c.auctioneer, c.auction) for c in mon.calls}
+    assert all((a.seller, a.auction) in opened for a in mon.awards if not a.answers)
 
 
 class _RoverAuctions(MarketMonitor):
