@@ -110,13 +110,13 @@ def _add_two_cycle_cuts(h: highspy.Highs, arcs: ArcModel, fixed: np.ndarray, rc:
     both &= both.T
     lo_, hi_ = np.minimum(t, hd), np.maximum(t, hd)
     keep = both[t, hd]
+    if not keep.any():  # no pair is free both ways
+        return
     cols = np.flatnonzero(free)[keep]
     key = (lo_ * n + hi_)[keep]
     order = np.argsort(key, kind="stable")
     key, cols = key[order], cols[order]
     starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
-    if starts.size == 0:
-        return
     limit = _TWO_CYCLE_ROWS_PER_TASK * n
     if starts.size > limit:
         weight = np.add.reduceat(rc[cols], starts) if rc is not None else np.zeros(starts.size)
