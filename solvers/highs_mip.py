@@ -85,7 +85,7 @@ def _repair(problem: Problem, routes: list[list[int]], objective: str) -> list[l
             key = float(costs[k] + delta[0]) if objective == "minmax" else float(delta[0])
             if best is None or key < best[0] - 1e-12:
                 best = (key, k, int(pos[0]))
-        if best is None:  # pragma: no cover - solve_exact refuses unassignable tasks first
+        if best is None:  # solve_exact refuses unassignable tasks first: only a direct call gets here
             raise ValueError(f"task index {t} has no capable rover")
         _, k, at = best
         out[k].insert(at, t)
