@@ -14,13 +14,16 @@ from hypothesis import strategies as st
 
 import marsmarket.market.optrader as optrader
 import marsmarket.market.robotrader as robotrader
+import verify.invariants as invariants
 from marsmarket.bus.sim import Faults
 from marsmarket.market import MarketConfig, MarketSession, Mode, clear_optrader
 from marsmarket.market.clearing import clear_random
 from marsmarket.market.messages import Bid
 from marsmarket.market.protocol import AuctionRecord
+from marsmarket.market.result import MarketResult
 from marsmarket.market.turns import OPTRADER
-from marsmarket.problem import Problem
+from marsmarket.plan import Plan
+from marsmarket.problem import Problem, Task
 from marsmarket.scenarios import mars
 from marsmarket.scheduling.scheduler import SchedulerSpec
 from marsmarket.scheduling.whistling import WhistlingParams
@@ -77,7 +80,7 @@ def test_fault_free_runs_stay_within_the_quiescence_bound(p: Problem, mode: Mode
     mon, res = _run(p, mode.value, mapa, 0, config=cfg)
     b = quiescence_bound(p, mode, eps)
     assert mon.violations == [] and not mon.disturbed
-    assert res.awards <= b.awards and res.rounds <= b.turns  # type: ignore[attr-defined]
+    assert res.awards <= b.awards and res.turns <= b.turns  # type: ignore[attr-defined]
 
 
 # ------------------------------------------------------------ planted bugs
@@ -314,3 +317,140 @@ def test_planted_task_awarded_twice_is_caught() -> None:
     MarketSession(mars(0, rocks=6, rovers=3), "nrta", 2, config=FAST, monitor=mon).run()
     assert any(v.kind == "award" and "awarded a task twice" in v.message for v in mon.violations)
     assert any(v.kind == "award" and "names a task twice" in v.message for v in mon.violations)
+
+
+# ------------------------------------------------ issue 11: survivors of the mutation run
+def _with_unassignable() -> Problem:
+    """mars(0, 6 rocks, 3 rovers) with camera-only rovers and one more rock that needs a drill."""
+    p = mars(0, rocks=6, rovers=3)
+    rovers = tuple(replace(r, instruments=frozenset({"camera"})) for r in p.rovers)
+    return Problem(rovers, (*p.tasks, Task("deep", 40.0, 60.0, instrument="drill")), width=p.width, height=p.height)
+
+
+@pytest.mark.parametrize("mode", ["nrta", "otnorm"])
+def test_a_task_no_rover_can_do_is_not_a_plan_violation(mode: str) -> None:
+    """A quiescent run that leaves out only a task no rover can do keeps every invariant."""
+    p = _with_unassignable()
+    mon, res = _run(p, mode, 2, config=FAST)
+    assert p.unassignable == ("deep",)
+    assert mon.violations == [] and res.quiescent  # type: ignore[attr-defined]
+    assert "deep" not in {t for seq in res.plan.routes.values() for t in seq}  # type: ignore[attr-defined]
+
+
+def test_planted_offer_of_a_task_no_rover_can_do_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
+    """An OpTrader that auctions a task no rover can do is reported for that task (rovers' offers are fine)."""
+    monkeypatch.setattr(optrader.OpTrader, "sell_now", optrader.OpTrader.holdings)
+    mon = MarketInvariants()
+    MarketSession(_with_unassignable(), "otnorm", 2, config=FAST, monitor=mon).run()
+    assert {(v.kind, v.task) for v in mon.violations} == {("offer", "deep")}
+
+
+def test_planted_final_plan_that_misses_a_task_is_caught() -> None:
+    """A quiescent run whose final plan leaves out a task some rover can do is reported as a plan violation."""
+
+    class LosesATask(MarketInvariants):
+        def on_end(self, session: MarketSession, result: MarketResult) -> None:
+            rover, route = next((r, seq) for r, seq in result.plan.routes.items() if seq)
+            lost = Plan({**result.plan.routes, rover: route[1:]})
+            self.lost = route[0]
+            super().on_end(session, replace(result, plan=lost))
+
+    mon = LosesATask()
+    res = MarketSession(mars(0, rocks=6, rovers=3), "otnorm", 2, config=FAST, monitor=mon).run()
+    assert res.quiescent and [(v.kind, v.task) for v in mon.violations] == [("plan", mon.lost)]
+
+
+def test_planted_bid_missing_a_quoted_task_is_reported_for_that_task(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A bid that leaves out a task the bidder was called for and can do is reported naming that task."""
+    orig = robotrader.RoboTrader._prices
+    dropped: set[str] = set()
+
+    def forgets_one(self: robotrader.RoboTrader, call: object) -> object:
+        singles, *rest = orig(self, call)  # type: ignore[arg-type]
+        if len(singles) > 1:
+            dropped.add(singles[0][0])
+            singles = singles[1:]
+        return (singles, *rest)
+
+    monkeypatch.setattr(robotrader.RoboTrader, "_prices", forgets_one)
+    mon = MarketInvariants()
+    MarketSession(mars(0, rocks=8, rovers=3), "nrta", 3, config=FAST, monitor=mon).run()
+    named = {v.task for v in mon.violations if v.kind == "bid_price"}
+    assert named and named <= dropped
+
+
+def test_planted_auction_counting_a_bid_of_no_bidder_is_caught() -> None:
+    """An auction whose record counts a bid of the auctioneer itself, or of a party that is no rover, is caught."""
+
+    class SeesBadBidders(MarketInvariants):
+        def on_auction_close(self, session: MarketSession, record: AuctionRecord) -> None:
+            if record.bids:
+                wrong = record.auctioneer if record.auctioneer != OPTRADER else "ghost"
+                bids = {**record.bids, wrong: next(iter(record.bids.values()))}
+                record = replace(record, bids=bids)
+            super().on_auction_close(session, record)
+
+    p = mars(0, rocks=6, rovers=3)
+    mon = SeesBadBidders()
+    MarketSession(p, "otnorm", 1, config=FAST, monitor=mon).run()
+    wrong = {v.rover for v in mon.violations if v.kind == "bid"}
+    assert "ghost" in wrong and wrong - {"ghost"} and wrong <= {"ghost", *p.rover_index}
+
+
+@pytest.mark.parametrize("field", ["seller", "auction", "offered"])
+def test_planted_award_not_of_its_auction_is_caught(field: str) -> None:
+    """An award that names another seller, another auction, or a task the auction did not offer is caught."""
+
+    class SeesStrayAwards(MarketInvariants):
+        def on_auction_close(self, session: MarketSession, record: AuctionRecord) -> None:
+            if record.awards and record.auctioneer == OPTRADER:
+                a = record.awards[0]
+                if field == "seller":
+                    record = replace(record, awards=[replace(a, seller="r9"), *record.awards[1:]])
+                elif field == "auction":
+                    record = replace(record, awards=[replace(a, auction=a.auction + 1), *record.awards[1:]])
+                else:
+                    record = replace(record, offered=tuple(t for t in record.offered if t != a.task))
+            super().on_auction_close(session, record)
+
+    mon = SeesStrayAwards()
+    MarketSession(mars(0, rocks=6, rovers=3), "nrta", 2, config=FAST, monitor=mon).run()
+    assert any(v.kind == "award" and "does not match" in v.message for v in mon.violations)
+
+
+def _under_mapa(bids: Mapping[str, Bid], offered: Sequence[str], mapa: int, index: Mapping[str, int]) -> list:  # type: ignore[type-arg]
+    return clear_optrader(bids, offered, max(1, mapa - 1), index)
+
+
+def test_planted_nrta_run_with_too_many_auctions_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
+    """An NRTA OpTrader that awards fewer than MAPA tasks per auction holds more than ceil(n / MAPA) auctions:
+    caught at the end of the run."""
+    monkeypatch.setattr(optrader, "clear_optrader", _under_mapa)
+    mon = MarketInvariants()
+    res = MarketSession(mars(0, rocks=8, rovers=3), "nrta", 3, config=FAST, monitor=mon).run()
+    assert res.quiescent and res.auctions > math.ceil(8 / 3)
+    assert "nrta_auctions" in {v.kind for v in mon.violations}
+
+
+@pytest.mark.parametrize("mode", ["nrta", "otnorm"])
+def test_the_turn_bound_is_checked_at_every_auction_and_at_the_end(monkeypatch: pytest.MonkeyPatch, mode: str) -> None:
+    """Against a turn bound B, a fault-free run is reported once for each auction held in a turn after B
+    (turns counted from 1) and once at the end if it took more than B turns; never within B."""
+    closing: list[int] = []  # the session's turn count at each auction's close
+
+    class Recording(MarketInvariants):
+        def on_auction_close(self, session: MarketSession, record: AuctionRecord) -> None:
+            closing.append(session.turns)
+            super().on_auction_close(session, record)
+
+    p = mars(0, rocks=6, rovers=3)
+    res = MarketSession(p, mode, 1, config=FAST, monitor=Recording(strict=True)).run()
+    last = closing[-1] + 1  # the turn of the last auction
+    assert res.quiescent and last <= res.turns
+    derived = invariants.quiescence_bound
+    for bound in sorted({res.turns, res.turns - 1, last, last - 1}):
+        monkeypatch.setattr(invariants, "quiescence_bound", lambda *a, b=bound: replace(derived(*a), turns=b))
+        mon = MarketInvariants()
+        MarketSession(p, mode, 1, config=FAST, monitor=mon).run()
+        expect = sum(k + 1 > bound for k in closing) + (res.turns > bound)
+        assert [v.kind for v in mon.violations] == ["quiescence"] * expect
