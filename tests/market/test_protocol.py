@@ -6,7 +6,7 @@ import pytest
 
 from marsmarket.market import OPTRADER, MarketConfig, MarketMonitor, MarketSession
 from marsmarket.market.messages import Award, AwardAck, CallForBids, YourTurn
-from marsmarket.market.protocol import AuctionRecord
+from marsmarket.market.protocol import AuctionRecord, Trader
 from marsmarket.scenarios import mars
 from marsmarket.scheduling.scheduler import SchedulerSpec
 
@@ -16,6 +16,17 @@ def test_an_auction_record_left_at_its_defaults_is_a_plain_single_task_auction()
     rec = AuctionRecord(1, "r1", 0.0, 8.0, ("a",))
     assert (rec.bids, rec.awards, rec.reserves, rec.random) == ({}, [], {}, False)
     assert (rec.bundles, rec.bundle_reserves, rec.swaps, rec.pairs) == ((), {}, False, False)
+
+
+@pytest.mark.parametrize(
+    "hook", ["take_back", "holdings", "clear", "after_auction", "on_token", "skip", "start_token"]
+)
+def test_a_trader_that_leaves_a_market_rule_unsaid_fails_loudly(hook: str) -> None:
+    """The base Trader has no market rules of its own: a subclass that does not give one raises, it never
+    silently does nothing."""
+    n_args = {"holdings": 0}.get(hook, 1)
+    with pytest.raises(NotImplementedError):
+        getattr(Trader, hook)(object(), *([None] * n_args))
 
 
 class _CrashFirstSeller(MarketMonitor):
