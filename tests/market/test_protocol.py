@@ -18,9 +18,7 @@ def test_an_auction_record_left_at_its_defaults_is_a_plain_single_task_auction()
     assert (rec.bundles, rec.bundle_reserves, rec.swaps, rec.pairs) == ((), {}, False, False)
 
 
-@pytest.mark.parametrize(
-    "hook", ["take_back", "holdings", "clear", "after_auction", "on_token", "skip", "start_token"]
-)
+@pytest.mark.parametrize("hook", ["take_back", "holdings", "clear", "after_auction", "on_token", "skip", "start_token"])
 def test_a_trader_that_leaves_a_market_rule_unsaid_fails_loudly(hook: str) -> None:
     """The base Trader has no market rules of its own: a subclass that does not give one raises, it never
     silently does nothing."""
