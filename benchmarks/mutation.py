@@ -5,14 +5,17 @@ boolean operator flipped, a number changed, a condition negated, a statement
 deleted, a returned value replaced by ``None``, ``min``/``max`` swapped).  It is
 applied in a per-worker copy of the tree (never in the checkout) and the fast
 tests that execute the mutated line are run against it, in a child forked from
-a process that has the heavy libraries imported already, with ``-x`` and a
-timeout.  A mutant is *killed* (a test failed), *hung* (the timeout hit:
-detected too) or *survived*.  Which tests execute which line is measured once
+a process that has the heavy libraries imported already, with ``-x`` and
+timeouts in CPU seconds (so that a loaded machine does not make a mutant
+late): each test may use a few seconds plus twice its traced time, the run
+the floor plus twice the traced time of all its tests.  A mutant is *killed*
+(a test failed), *hung* (a timeout hit: detected too) or *survived*.  Which tests execute which line is measured once
 by a line tracer over the candidate tests (cached by the sources' hash).
 
 Survivors that cannot be killed (the change does not change behaviour) are
 listed with why in ``benchmarks/mutation_equivalent.toml`` and reported
-apart; the score is (killed + hung) / (mutants - equivalent).  A benchmark
+apart (they are not run again unless ``--check-equivalents``); the score is
+(killed + hung) / (mutants - equivalent).  A benchmark
 measures and prints; it asserts nothing, and it is not run in CI.
 
 Usage::
@@ -143,6 +146,15 @@ def _wait(pid: int, timeout: float) -> int | None:
             _kill(pid)
             return None
         time.sleep(0.05)
+
+
+def _cpu_seconds(pid: int) -> float:
+    """CPU time (user + system) used so far by the running process ``pid`` (Linux ``/proc``; 0 if unknown)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def _kill(pid: int) -> None:
@@ -369,7 +381,9 @@ def run(
             busy[pid] = (i, copy, time.monotonic(), timeout, tests)
         for pid, (i, copy, t0, timeout, tests) in list(busy.items()):
             finished, status = os.waitpid(pid, os.WNOHANG)
-            late = not finished and time.monotonic() - t0 > timeout
+            # over its budget in CPU seconds (a loaded machine does not make a mutant late), or blocked
+            # far past it in wall seconds
+            late = not finished and (_cpu_seconds(pid) > timeout or time.monotonic() - t0 > 3 * timeout)
             if not finished and not late:
                 continue
             if late:
@@ -447,7 +461,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-per-file", type=int, default=30, help="mutants sampled per file (0: all)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the sampling")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="mutants run at once")
-    ap.add_argument("--timeout-factor", type=float, default=2.0, help="timeout = floor + factor x traced test time")
+    ap.add_argument("--timeout-factor", type=float, default=2.0, help="CPU timeout = floor + factor x traced test time")
     ap.add_argument("--timeout-floor", type=float, default=20.0, help="seconds")
     ap.add_argument("--check-equivalents", action="store_true", help="run the mutants listed as equivalent too")
     ap.add_argument("--list", action="store_true", help="list the sampled mutants and stop")
