@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from marsmarket.market import MarketConfig, MarketSession
-from marsmarket.market.messages import token_key
+from marsmarket.market import MarketConfig, MarketMonitor, MarketSession
+from marsmarket.market.messages import Probe, Quiescent, YourTurn, token_key
 from marsmarket.scenarios import mars
 
 
@@ -70,6 +70,53 @@ def test_a_blocked_market_retries_at_most_once_per_ring_of_auctions() -> None:
         if not s.step():
             break
     assert s.quiescent
+
+
+class _Epochs(MarketMonitor):
+    """When each blocked announcement was sent, and each epoch's first token."""
+
+    def __init__(self) -> None:
+        self.blocked: list[tuple[float, Quiescent]] = []
+        self.first: dict[int, float] = {}
+
+    def on_message(self, session, env) -> None:  # type: ignore[no-untyped-def]
+        m = env.message
+        if isinstance(m, Quiescent) and m.blocked and env.sender == m.detector:
+            self.blocked.append((session.sim.now, m))
+        elif isinstance(m, YourTurn | Probe):
+            self.first.setdefault(m.epoch, session.sim.now)
+
+
+def test_a_blocked_detector_starts_the_next_epoch_when_its_retry_is_due() -> None:
+    """A market blocked by a rover whose radio is off is tried again by its detector itself, with a new
+    epoch's token, as soon as the detector's retry delay has passed (not left to a lost-token watchdog)."""
+    mon = _Epochs()
+    s = MarketSession(mars(1, rocks=6, rovers=3), "otnorm", 1, seed=1, monitor=mon)
+    s.bus.set_radio("r2", False)
+    s.start()
+    s.sim.run_until(3000.0)
+    t0, q = mon.blocked[0]
+    due = t0 + s.traders[q.detector].retry_after()
+    assert q.epoch + 1 in mon.first and mon.first[q.epoch + 1] <= due + 2 * s.config.latency
+
+
+def test_a_trader_parking_on_an_announcement_stops_resending_its_token() -> None:
+    """A trader whose last token pass is still unacknowledged (its recipient's radio is off) hears a newer
+    announcement: it parks and drops that token, so it sends no more copies of it and skips nobody."""
+    from dataclasses import replace
+
+    s = _quiescent()
+    q = s.announced
+    assert q is not None
+    t, deaf = [x for x in s.traders.values() if x.name != q.detector][:2]
+    s.bus.set_radio(deaf.name, False)
+    t.pass_token(YourTurn(q.epoch, q.origin, q.seq + 1, t.name, deaf.name))
+    s.bus.send(q.detector, t.name, replace(q, seq=q.seq + 2))  # the newer announcement
+    s.sim.run_until(s.sim.now + 1.0)
+    assert t.parked is not None and t.parked.seq == q.seq + 2 and t.outgoing is None
+    sent = s.bus.sent
+    s.sim.run_until(s.sim.now + 100 * s.config.ack_timeout)
+    assert s.bus.sent == sent and deaf.name not in t.down
 
 
 def test_an_announcement_reaching_a_trader_with_new_business_wakes_the_market() -> None:
