@@ -7,10 +7,12 @@ import pytest
 
 from marsmarket.bus.sim import Faults
 from marsmarket.market import MarketConfig, MarketSession
-from marsmarket.market.bundles import PAIR_POOL, TRIPLE_POOL, adjacent_pairs, own_bundles
+from marsmarket.market.bundles import PAIR_POOL, TRIPLE_POOL, adjacent_pairs, bundle_prices, own_bundles
 from marsmarket.market.messages import Award, AwardReject, Bid
+from marsmarket.problem import Problem, Rover, Task
 from marsmarket.scenarios import mars
 from marsmarket.scheduling import scheduler as sched
+from marsmarket.scheduling.routes import Geometry
 from verify.invariants import MarketInvariants
 
 BOTH = MarketConfig(clearing="combinatorial", contracts="bundle")
@@ -21,6 +23,18 @@ def test_a_bidder_forms_a_bounded_number_of_bundles() -> None:
     assert len(own_bundles(list(range(50)), 3)) == 15 + 4 == len(own_bundles(list(range(PAIR_POOL)), 3))
     assert max(b for bundle in own_bundles(list(range(50)), 3) for b in bundle) == PAIR_POOL - 1
     assert len(own_bundles(list(range(TRIPLE_POOL)), 2)) == 6 and own_bundles([1, 2], 1) == []
+
+
+def test_a_bundle_the_rover_cannot_do_is_left_out_of_its_prices() -> None:
+    """A bundle with a task needing an instrument the bidder lacks gets no price; the others get their
+    insertion cost plus epsilon, named by task id."""
+    p = Problem((Rover("r", 0.0, 0.0, instruments=frozenset()),), (Task("a", 3.0, 0.0), Task("b", 4.0, 0.0),
+                Task("d", 5.0, 0.0, instrument="drill")))  # fmt: skip
+    s = sched.make_scheduler(sched.SchedulerSpec("insertion"), Geometry(p), 0, np.random.default_rng(0))
+    got = bundle_prices(s, [(0, 1), (1, 2), (0, 2)], 0.5, ["a", "b", "d"])
+    assert [ids for ids, _ in got] == [("a", "b")]
+    assert got[0][1] == pytest.approx(s.bundle_costs([(0, 1)])[0] + 0.5)
+    assert bundle_prices(s, [], 0.5, ["a", "b", "d"]) == ()
 
 
 def test_adjacent_pairs_include_the_tail_and_skip_unsellable_tasks() -> None:
