@@ -14,7 +14,7 @@ by a line tracer over the candidate tests (cached by the sources' hash).
 
 Survivors that cannot be killed (the change does not change behaviour) are
 listed with why in ``benchmarks/mutation_equivalent.toml`` and reported
-apart (they are not run again unless ``--check-equivalents``); the score is
+apart (they are run like the others, and only a survivor is taken as equivalent); the score is
 (killed + hung) / (mutants - equivalent).  A benchmark
 measures and prints; it asserts nothing, and it is not run in CI.
 
@@ -342,13 +342,13 @@ def run(
     factor: float,
     floor: float,
     new: set[str] | None = None,
-    check_equivalents: bool = False,
 ) -> list[Outcome]:
     """Run every mutant, ``len(copies)`` at a time; one outcome each, in the mutants' order.
 
     ``new``: run the mutants only against these tests (survivors of an earlier run, whose other tests
-    already passed on them: the tests are deterministic).  A mutant listed as equivalent is not run
-    unless ``check_equivalents`` (which shows whether the list has gone stale).
+    already passed on them: the tests are deterministic).  A mutant listed as equivalent is run too:
+    an entry names a line's change, not its column, so it may also match a killable mutant there, and
+    only a survivor is taken as equivalent.
     """
     eqs = load_equivalents()
     sources = {f: (ROOT / f).read_text() for f in {m.file for m in muts}}
@@ -369,9 +369,6 @@ def run(
                 continue
             if not tests:
                 out[i] = Outcome(m.file, m.line, m.change, code, "uncovered", 0, 0.0, why)
-                continue
-            if why and not check_equivalents:
-                out[i] = Outcome(m.file, m.line, m.change, code, "equivalent", 0, 0.0, why)
                 continue
             copy = free.pop()
             (copy / m.file).write_text(m.source)
@@ -463,7 +460,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="mutants run at once")
     ap.add_argument("--timeout-factor", type=float, default=2.0, help="CPU timeout = floor + factor x traced test time")
     ap.add_argument("--timeout-floor", type=float, default=20.0, help="seconds")
-    ap.add_argument("--check-equivalents", action="store_true", help="run the mutants listed as equivalent too")
     ap.add_argument("--list", action="store_true", help="list the sampled mutants and stop")
     ap.add_argument("--json", type=Path, help="write every outcome here")
     ap.add_argument("--rerun", type=Path, help="a previous --json: run again only its survivors, keep the rest")
@@ -510,14 +506,13 @@ def main(argv: list[str] | None = None) -> int:
         if kept:
             print(f"  ({len(kept)} detected in {args.rerun} are kept, not run again)")
         t0 = time.perf_counter()
-        eq = args.check_equivalents
-        outcomes = kept + run(muts, sel, copies, args.timeout_factor, args.timeout_floor, None, eq)
+        outcomes = kept + run(muts, sel, copies, args.timeout_factor, args.timeout_floor)
         if again:
             before = args.cache / f"map-{old_map}.json"
             known = set(json.loads(before.read_text())["tests"]) if before.exists() else set()
             new = set(sel.seconds) - known
             print(f"  {len(again)} survivors of {args.rerun} run against the {len(new)} tests new since", flush=True)
-            outcomes += run(again, sel, copies, args.timeout_factor, args.timeout_floor, new, eq)
+            outcomes += run(again, sel, copies, args.timeout_factor, args.timeout_floor, new)
         report(outcomes)
         print(f"\n{len(muts)} mutants in {time.perf_counter() - t0:.0f} s")
         if args.json:
