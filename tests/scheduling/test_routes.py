@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
 from marsmarket.problem import Problem, Rover, Task
 from marsmarket.scheduling.routes import (
+    _SIGNS,
     Geometry,
+    _apply,
+    _gap_moves,
     all_edges,
     descend,
     edges_at,
@@ -123,3 +128,51 @@ def test_search_around_a_change_reaches_a_full_local_optimum(seed: int, k: int, 
     assert _is_local_optimum(g.start[0], g.d, result)
     assert descend(m, q, all_edges(q)).tolist() == q.tolist()
     assert descend(m, q, None).tolist() == q.tolist()
+
+
+def _moves_at_gap(q: list[int], g: int) -> Counter[tuple[str, tuple[int, ...]]]:
+    """Plain enumeration: the paths made by every move that removes or carries gap g of the extended path q.
+
+    Gap h is the edge (q[h], q[h+1]); positions 1..k hold the tasks.  2-opt reverses q[i..j] (1 <= i < j <= k)
+    and removes gaps i-1 and j; or-opt moves q[s..s+L-1] (L = 1..min(3, k-1)), forwards or, when L > 1,
+    reversed, into a gap h outside s-1..s+L-1: it removes gaps s-1, s+L-1 and h and carries s..s+L-2.
+    """
+    k = len(q) - 2
+    out: Counter[tuple[str, tuple[int, ...]]] = Counter()
+    for i in range(1, k + 1):
+        for j in range(i + 1, k + 1):
+            if g in (i - 1, j):
+                out["2-opt", tuple(q[:i] + q[i : j + 1][::-1] + q[j + 1 :])] += 1
+    for length in range(1, min(3, k - 1) + 1):
+        for s in range(1, k - length + 2):
+            seg = q[s : s + length]
+            for h in range(k + 1):
+                if s - 1 <= h <= s + length - 1 or not (s - 1 <= g <= s + length - 1 or g == h):
+                    continue
+                for part in (seg, seg[::-1]) if length > 1 else (seg,):
+                    # q[h + 1] is the node the segment goes in front of (it is never in the segment)
+                    rest = q[:s] + q[s + length :]
+                    at = rest.index(q[h + 1])
+                    out["or-opt", tuple(rest[:at] + part + rest[at:])] += 1
+    return out
+
+
+def test_gap_moves_are_every_move_at_the_gap_with_its_gain() -> None:
+    """The move table of gap g lists every 2-opt and or-opt move that removes or carries that edge, each once
+    (checked against a plain enumeration, for routes of 2-9 tasks and every gap), and each move's gain is the
+    drop in path length it brings."""
+    rng = np.random.default_rng(0)  # any geometry: the tables depend on k and g only
+    for k in range(2, 10):
+        geo = Geometry(_problem(k, k))
+        m = extended_matrix(geo.start_dist[0], geo.dist, range(k))
+        q = np.r_[k, rng.permutation(k), k + 1]
+        before = float(m[q[:-1], q[1:]].sum())
+        for g in range(k + 1):
+            rows, cols, desc = _gap_moves(k, g)
+            gains = _SIGNS @ m[q[rows], q[cols]]
+            made: Counter[tuple[str, tuple[int, ...]]] = Counter()
+            for a in range(desc.shape[1]):
+                new, _ = _apply(q, desc[:, a])
+                assert np.isclose(gains[a], before - m[new[:-1], new[1:]].sum())
+                made["2-opt" if desc[0, a] == 0 else "or-opt", tuple(new.tolist())] += 1
+            assert made == _moves_at_gap(q.tolist(), g)

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import argparse
 import itertools
 
 import numpy as np
 import pytest
 
+from marsmarket.cli.common import add_market_options, market_config
 from marsmarket.errors import InputError
-from marsmarket.scheduling.routes import path_length
+from marsmarket.experiments.sweep import parse_sweep_spec
+from marsmarket.scheduling.routes import local_search, path_length
 from marsmarket.scheduling.whistling import (
     WhistlingParams,
     dominance_tournament,
@@ -162,3 +165,34 @@ def test_without_samples_whistling_is_greedy_or_its_polish() -> None:
         polished = whistling(start, d, tasks, WhistlingParams(iterations=0), np.random.default_rng(0))
         assert raw == greedy
         assert path_length(start, d, polished) <= path_length(start, d, greedy) + 1e-9
+
+
+def test_defaults_are_those_of_the_cli_and_of_sweeps() -> None:
+    """The library's default WHISTLING parameters are what `marsmarket run` without --iterations and a sweep
+    variant without `iterations` use (one seed gives one plan whichever way the market is started)."""
+    p = argparse.ArgumentParser()
+    add_market_options(p)
+    assert market_config(p.parse_args([])).scheduler.whistling == WhistlingParams()
+    spec = parse_sweep_spec({"scenarios": [{"mars": {"seeds": [0]}}], "variants": [{"name": "v"}]})
+    assert spec.variants[0].config.scheduler.whistling == WhistlingParams()
+
+
+def test_a_construction_that_only_ties_the_incumbent_is_not_polished_on_the_long_route_rule() -> None:
+    """Under the long-route rule (lazy, or k > scale_length) a construction no shorter than the incumbent as it
+    is gets no polish: WHISTLING returns the polished incumbent, though polishing that construction would have
+    found a shorter route, which the short-route rule (polish both, keep the shorter) does return."""
+    # tasks on a line at -5, -3, -1, 3 from a rover at 0 (integer lengths: the tie is exact)
+    xs = [-5.0, -3.0, -1.0, 3.0]
+    start, d, tasks = [abs(x) for x in xs], [[abs(a - b) for b in xs] for a in xs], [0, 1, 2, 3]
+    greedy, incumbent = greedy_route(start, d, tasks), [2, 0, 1, 3]
+    polished_greedy, polished_incumbent = list(greedy), list(incumbent)
+    local_search(start, d, polished_greedy)
+    local_search(start, d, polished_incumbent)
+    assert path_length(start, d, greedy) == path_length(start, d, incumbent)  # the tie
+    assert path_length(start, d, polished_greedy) < path_length(start, d, polished_incumbent)
+    rng = np.random.default_rng(0)
+    for params, lazy in ((WhistlingParams(iterations=0), True), (WhistlingParams(iterations=0, scale_length=3), False)):
+        got = whistling(start, d, tasks, params, rng, incumbent=incumbent, lazy=lazy)
+        assert path_length(start, d, got) == path_length(start, d, polished_incumbent)
+    got = whistling(start, d, tasks, WhistlingParams(iterations=0), rng, incumbent=incumbent)
+    assert path_length(start, d, got) == path_length(start, d, polished_greedy)
