@@ -5,14 +5,17 @@ boolean operator flipped, a number changed, a condition negated, a statement
 deleted, a returned value replaced by ``None``, ``min``/``max`` swapped).  It is
 applied in a per-worker copy of the tree (never in the checkout) and the fast
 tests that execute the mutated line are run against it, in a child forked from
-a process that has the heavy libraries imported already, with ``-x`` and a
-timeout.  A mutant is *killed* (a test failed), *hung* (the timeout hit:
-detected too) or *survived*.  Which tests execute which line is measured once
+a process that has the heavy libraries imported already, with ``-x`` and
+timeouts in CPU seconds (so that a loaded machine does not make a mutant
+late): each test may use a few seconds plus twice its traced time, the run
+the floor plus twice the traced time of all its tests.  A mutant is *killed*
+(a test failed), *hung* (a timeout hit: detected too) or *survived*.  Which tests execute which line is measured once
 by a line tracer over the candidate tests (cached by the sources' hash).
 
 Survivors that cannot be killed (the change does not change behaviour) are
 listed with why in ``benchmarks/mutation_equivalent.toml`` and reported
-apart; the score is (killed + hung) / (mutants - equivalent).  A benchmark
+apart (they are run like the others, and only a survivor is taken as equivalent); the score is
+(killed + hung) / (mutants - equivalent).  A benchmark
 measures and prints; it asserts nothing, and it is not run in CI.
 
 Usage::
@@ -143,6 +146,15 @@ def _wait(pid: int, timeout: float) -> int | None:
             _kill(pid)
             return None
         time.sleep(0.05)
+
+
+def _cpu_seconds(pid: int) -> float:
+    """CPU time (user + system) used so far by the running process ``pid`` (Linux ``/proc``; 0 if unknown)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def _kill(pid: int) -> None:
@@ -330,13 +342,13 @@ def run(
     factor: float,
     floor: float,
     new: set[str] | None = None,
-    check_equivalents: bool = False,
 ) -> list[Outcome]:
     """Run every mutant, ``len(copies)`` at a time; one outcome each, in the mutants' order.
 
     ``new``: run the mutants only against these tests (survivors of an earlier run, whose other tests
-    already passed on them: the tests are deterministic).  A mutant listed as equivalent is not run
-    unless ``check_equivalents`` (which shows whether the list has gone stale).
+    already passed on them: the tests are deterministic).  A mutant listed as equivalent is run too:
+    an entry names a line's change, not its column, so it may also match a killable mutant there, and
+    only a survivor is taken as equivalent.
     """
     eqs = load_equivalents()
     sources = {f: (ROOT / f).read_text() for f in {m.file for m in muts}}
@@ -358,9 +370,6 @@ def run(
             if not tests:
                 out[i] = Outcome(m.file, m.line, m.change, code, "uncovered", 0, 0.0, why)
                 continue
-            if why and not check_equivalents:
-                out[i] = Outcome(m.file, m.line, m.change, code, "equivalent", 0, 0.0, why)
-                continue
             copy = free.pop()
             (copy / m.file).write_text(m.source)
             timeout = floor + factor * sum(sel.seconds[t] for t in tests)
@@ -369,7 +378,9 @@ def run(
             busy[pid] = (i, copy, time.monotonic(), timeout, tests)
         for pid, (i, copy, t0, timeout, tests) in list(busy.items()):
             finished, status = os.waitpid(pid, os.WNOHANG)
-            late = not finished and time.monotonic() - t0 > timeout
+            # over its budget in CPU seconds (a loaded machine does not make a mutant late), or blocked
+            # far past it in wall seconds
+            late = not finished and (_cpu_seconds(pid) > timeout or time.monotonic() - t0 > 3 * timeout)
             if not finished and not late:
                 continue
             if late:
@@ -447,9 +458,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-per-file", type=int, default=30, help="mutants sampled per file (0: all)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the sampling")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="mutants run at once")
-    ap.add_argument("--timeout-factor", type=float, default=2.0, help="timeout = floor + factor x traced test time")
+    ap.add_argument("--timeout-factor", type=float, default=2.0, help="CPU timeout = floor + factor x traced test time")
     ap.add_argument("--timeout-floor", type=float, default=20.0, help="seconds")
-    ap.add_argument("--check-equivalents", action="store_true", help="run the mutants listed as equivalent too")
     ap.add_argument("--list", action="store_true", help="list the sampled mutants and stop")
     ap.add_argument("--json", type=Path, help="write every outcome here")
     ap.add_argument("--rerun", type=Path, help="a previous --json: run again only its survivors, keep the rest")
@@ -496,14 +506,13 @@ def main(argv: list[str] | None = None) -> int:
         if kept:
             print(f"  ({len(kept)} detected in {args.rerun} are kept, not run again)")
         t0 = time.perf_counter()
-        eq = args.check_equivalents
-        outcomes = kept + run(muts, sel, copies, args.timeout_factor, args.timeout_floor, None, eq)
+        outcomes = kept + run(muts, sel, copies, args.timeout_factor, args.timeout_floor)
         if again:
             before = args.cache / f"map-{old_map}.json"
             known = set(json.loads(before.read_text())["tests"]) if before.exists() else set()
             new = set(sel.seconds) - known
             print(f"  {len(again)} survivors of {args.rerun} run against the {len(new)} tests new since", flush=True)
-            outcomes += run(again, sel, copies, args.timeout_factor, args.timeout_floor, new, eq)
+            outcomes += run(again, sel, copies, args.timeout_factor, args.timeout_floor, new)
         report(outcomes)
         print(f"\n{len(muts)} mutants in {time.perf_counter() - t0:.0f} s")
         if args.json:
