@@ -72,6 +72,7 @@ CANDIDATE_TESTS = [
     "tests/scheduling",
     "tests/verify",
     "tests/solvers/test_highs_mip.py",
+    "tests/solvers/test__arcs.py",
     "tests/solvers/test_exact.py",
     "tests/solvers/test_bounds.py",
 ]
