@@ -80,6 +80,11 @@ def test_fault_settings_cover_each_fault_alone_and_none() -> None:
     assert find(faults(max_loss=0.9), lambda f: f.loss > 0.6).loss == 0.9
 
 
+def test_the_heaviest_default_loss_is_sixty_percent() -> None:
+    """Without ``max_loss`` the lossiest setting drawn loses 60% of the messages (within what Faults takes)."""
+    assert find(faults(), lambda f: f.loss > 0.3).loss == 0.6
+
+
 def test_broken_scenarios_come_both_refusable_and_not() -> None:
     """Broken scenarios are drawn with one and with two mutations, of the task tables too, and tagged to be
     refused (each mutation's own tag is checked in test_fuzz)."""
