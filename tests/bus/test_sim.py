@@ -67,7 +67,7 @@ def test_same_seed_same_deliveries() -> None:
 
 
 def test_down_parties_receive_nothing() -> None:
-    """Messages to a party marked down are dropped and reported to the observer, until it registers again."""
+    """Messages to a party marked down are dropped and reported to the observer."""
     drops: list[str] = []
 
     class Obs(BusObserver):
@@ -82,10 +82,19 @@ def test_down_parties_receive_nothing() -> None:
     bus.send("a", "b", 1)
     sim.run_until(1.0)
     assert got == [] and drops == ["down"]
-    bus.register("b", lambda env: got.append(env.message))  # a party registering (again) is up
+
+
+def test_a_party_registering_again_is_up() -> None:
+    """A party marked down that registers a handler again (an agent restarted) hears its messages."""
+    sim = Simulation()
+    bus = SimBus(sim)
+    got: list[object] = []
+    bus.register("b", lambda env: got.append(env.message))
+    bus.set_down("b")
+    bus.register("b", lambda env: got.append(env.message))
     bus.send("a", "b", 2)
-    sim.run_until(2.0)
-    assert got == [2] and drops == ["down"]
+    sim.run_until(1.0)
+    assert got == [2]
 
 
 @pytest.mark.parametrize("kw", [{"loss": 1.0}, {"duplicate": -0.1}, {"delay": -1.0}])
