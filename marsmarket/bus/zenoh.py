@@ -134,6 +134,11 @@ def open_session(config: zenoh.Config, timeout: float = 10.0) -> zenoh.Session:
         try:
             return zenoh.open(config)
         except zenoh.ZError as exc:
+            in_use = _listening_in_use(config, str(exc))
+            if in_use is not None:
+                raise ConnectionError(
+                    f"--listen {in_use}: address already in use (another router, OpTrader or fleet still there?)"
+                ) from None
             if not connects or time.monotonic() + delay > end:
                 why = " ".join(str(exc).split()).split(" at /")[0]  # without the Rust source location
                 where = ", ".join(
@@ -142,6 +147,14 @@ def open_session(config: zenoh.Config, timeout: float = 10.0) -> zenoh.Session:
                 raise ConnectionError(f"cannot open a Zenoh session{' to ' + where if where else ''}: {why}") from None
             time.sleep(delay)
             delay = min(2 * delay, 0.5)
+
+
+def _listening_in_use(config: zenoh.Config, error: str) -> str | None:
+    """The listen endpoint Zenoh's ``error`` says is taken by another process, if that is what it says."""
+    if "Address already in use" not in error:
+        return None
+    listen = json.loads(config.get_json("listen/endpoints") or "[]")
+    return next((ep for ep in listen if ep.split("/", 1)[-1] in error), ", ".join(listen) or "?")
 
 
 class LatencySample:

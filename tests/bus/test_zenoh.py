@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import socket
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -138,6 +139,20 @@ def test_an_endpoint_without_a_valid_port_is_bad_input(endpoint: str) -> None:
     """An endpoint's port must be 1..65535 (and a host given), refused before any session is opened."""
     with pytest.raises(InputError, match=r"port in 1\.\.65535"):
         session_config("client", connect=[endpoint])
+
+
+def test_listening_on_a_port_in_use_names_the_endpoint_at_once() -> None:
+    """A router asked to listen where another process listens is refused at once, in one line naming the
+    option and the endpoint, without Zenoh's own wording of the OS error."""
+    with socket.socket() as held:
+        held.bind(("127.0.0.1", 0))
+        held.listen()
+        endpoint = f"tcp/127.0.0.1:{held.getsockname()[1]}"
+        with pytest.raises(ConnectionError) as info:
+            open_session(session_config("router", listen=[endpoint]))
+    text = str(info.value)
+    assert text.startswith(f"--listen {endpoint}: address already in use (") and "\n" not in text
+    assert "os error" not in text and "[" not in text
 
 
 def test_nobody_listening_is_one_readable_connection_error() -> None:

@@ -129,7 +129,8 @@ def test_an_optrader_on_a_port_in_use_says_so(tmp_path: Path, capsys: pytest.Cap
         code = main(["optrader", "--scenario", "mars", *FIELD, "--listen", f"tcp/127.0.0.1:{port}",
                      "--key", str(team / "optrader.key")])  # fmt: skip
     err = capsys.readouterr().err
-    assert code == 2 and "Address already in use" in err and len(err.strip().splitlines()) == 1
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert f"--listen tcp/127.0.0.1:{port}: address already in use (" in err and "os error" not in err
 
 
 @pytest.mark.slow  # the OpTrader waits 10 wall seconds for a rover to come back
