@@ -31,6 +31,7 @@ import argparse
 import contextlib
 import fnmatch
 import hashlib
+import inspect
 import json
 import os
 import random
@@ -219,6 +220,7 @@ class _Tracer:
         yield
         self.tests[item.nodeid] = {
             "seconds": time.perf_counter() - self._t0,
+            "source": _source_hash(item),
             "failed": self._failed,
             "lines": self._rel(self.lines),
         }
@@ -232,6 +234,14 @@ class _Tracer:
         imported = sys.modules["marsmarket"].__file__ or ""
         data = {"imported": imported[self.cut :], "collect": self._rel(self.collect), "tests": self.tests}
         self.out.write_text(json.dumps(data))
+
+
+def _source_hash(item: pytest.Item) -> str | None:
+    """A hash of the test function's source: a test edited under its old name counts as new in ``--rerun``."""
+    try:
+        return hashlib.sha256(inspect.getsource(item.obj).encode()).hexdigest()[:16]  # type: ignore[attr-defined]
+    except (AttributeError, OSError, TypeError):
+        return None
 
 
 def _tree_hash() -> str:
@@ -280,11 +290,13 @@ class Selector:
     def __init__(self, cmap: dict[str, object]) -> None:
         self.by_line: dict[tuple[str, int], set[str]] = defaultdict(set)
         self.seconds: dict[str, float] = {}
+        self.source: dict[str, str | None] = {}  # a hash of each test function's source (None: not known)
         self.failing = sorted(t for t, v in cmap["tests"].items() if v["failed"])  # type: ignore[attr-defined]
         for test, v in cmap["tests"].items():  # type: ignore[attr-defined]
             if v["failed"]:
                 continue
             self.seconds[test] = v["seconds"]
+            self.source[test] = v.get("source")
             for f, lines in v["lines"].items():
                 for n in lines:
                     self.by_line[(f, n)].add(test)
@@ -510,8 +522,12 @@ def main(argv: list[str] | None = None) -> int:
         outcomes = kept + run(muts, sel, copies, args.timeout_factor, args.timeout_floor)
         if again:
             before = args.cache / f"map-{old_map}.json"
-            known = set(json.loads(before.read_text())["tests"]) if before.exists() else set()
-            new = set(sel.seconds) - known
+            known = (
+                {t: v.get("source") for t, v in json.loads(before.read_text())["tests"].items()}
+                if before.exists()
+                else {}
+            )
+            new = {t for t in sel.seconds if t not in known or known[t] not in (None, sel.source[t])}
             print(f"  {len(again)} survivors of {args.rerun} run against the {len(new)} tests new since", flush=True)
             outcomes += run(again, sel, copies, args.timeout_factor, args.timeout_floor, new)
         report(outcomes)
