@@ -6,17 +6,18 @@ deleted, a returned value replaced by ``None``, ``min``/``max`` swapped).  It is
 applied in a per-worker copy of the tree (never in the checkout) and the fast
 tests that execute the mutated line are run against it, in a child forked from
 a process that has the heavy libraries imported already, with ``-x`` and
-timeouts in CPU seconds (so that a loaded machine does not make a mutant
-late): each test may use a few seconds plus twice its traced time, the run
-the floor plus twice the traced time of all its tests.  A mutant is *killed*
-(a test failed), *hung* (a timeout hit: detected too) or *survived*.  Which tests execute which line is measured once
-by a line tracer over the candidate tests (cached by the sources' hash).
+timeouts in CPU seconds, so that a loaded machine does not make a mutant late
+(each test: ``TEST_FLOOR`` plus twice its traced time; the whole mutant: the
+floor plus twice the traced time of all its tests).  A mutant is *killed* (a
+test failed), *hung* (a timeout hit: detected too) or *survived*.  Which tests
+execute which line is measured once by a line tracer over the candidate tests
+(cached by the sources' hash).
 
 Survivors that cannot be killed (the change does not change behaviour) are
-listed with why in ``benchmarks/mutation_equivalent.toml`` and reported
-apart (they are run like the others, and only a survivor is taken as equivalent); the score is
-(killed + hung) / (mutants - equivalent).  A benchmark
-measures and prints; it asserts nothing, and it is not run in CI.
+listed with why in ``benchmarks/mutation_equivalent.toml`` and reported apart
+(they are run like the others; only a survivor is taken as equivalent).  The
+score is (killed + hung) / (mutants - equivalent).  A benchmark measures and
+prints; it asserts nothing, and it is not run in CI.
 
 Usage::
 
