@@ -150,11 +150,23 @@ def open_session(config: zenoh.Config, timeout: float = 10.0) -> zenoh.Session:
 
 
 def _listening_in_use(config: zenoh.Config, error: str) -> str | None:
-    """The listen endpoint Zenoh's ``error`` says is taken by another process, if that is what it says."""
+    """The listen endpoint Zenoh's ``error`` says is taken by another process, if that is what it says.
+
+    Zenoh names it as ``... bound to tcp/HOST:PORT: [...`` (matched with its colon, so that port 4712 is
+    not taken for 47123).
+
+    Examples
+    --------
+    >>> cfg = session_config("router", listen=["tcp/127.0.0.1:4712", "tcp/127.0.0.1:47123"])
+    >>> _listening_in_use(cfg, "bound to tcp/127.0.0.1:47123: [127.0.0.1:47123: Address already in use")
+    'tcp/127.0.0.1:47123'
+    >>> _listening_in_use(cfg, "Connection refused") is None
+    True
+    """
     if "Address already in use" not in error:
         return None
     listen = json.loads(config.get_json("listen/endpoints") or "[]")
-    return next((ep for ep in listen if ep.split("/", 1)[-1] in error), ", ".join(listen) or "?")
+    return next((ep for ep in listen if f"{ep}:" in error), ", ".join(listen) or "?")
 
 
 class LatencySample:
