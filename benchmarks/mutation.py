@@ -44,6 +44,7 @@ import threading
 import time
 import tomllib
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -262,7 +263,12 @@ def coverage_map(copy: Path, cache_dir: Path) -> dict[str, object]:
         print(f"tracing which tests run which lines (once, cached in {cache}) ...", flush=True)
         t0 = time.perf_counter()
         pid = _fork(copy, CANDIDATE_TESTS + core_files(None), copy / "map.log", _Tracer(copy, targets, tmp), False)
-        _wait(pid, 3600)
+        try:
+            _wait(pid, 3600)
+        except BaseException:  # interrupted: the tracing child (a session of its own) goes too
+            _kill(pid)
+            tmp.unlink(missing_ok=True)
+            raise
         if not tmp.exists():
             sys.exit(f"mutation: the tracing run failed: {(copy / 'map.log').read_text()[-2000:]}")
         tmp.replace(cache)
@@ -370,60 +376,80 @@ def run(
     todo = list(enumerate(muts))
     free = list(copies)
     busy: dict[int, tuple[int, Path, float, float, list[str]]] = {}
-    done = 0
-    while todo or busy:
-        while todo and free:
-            i, m = todo.pop(0)
-            code = sources[m.file].splitlines()[m.line - 1].strip()
-            tests = sel.tests(m, new)
-            why = equivalent_why(m, code, eqs)
-            if not tests and new is not None:
-                status = "uncovered" if not sel.tests(m) else "survived"
-                out[i] = Outcome(m.file, m.line, m.change, code, status, 0, 0.0, why)
-                continue
-            if not tests:
-                out[i] = Outcome(m.file, m.line, m.change, code, "uncovered", 0, 0.0, why)
-                continue
-            copy = free.pop()
-            (copy / m.file).write_text(m.source)
-            timeout = floor + factor * sum(sel.seconds[t] for t in tests)
-            budgets = {t: TEST_FLOOR + factor * sel.seconds[t] for t in tests}
-            pid = _fork(copy, tests, copy / "mutant.log", _Watchdog(budgets))
-            busy[pid] = (i, copy, time.monotonic(), timeout, tests)
-        for pid, (i, copy, t0, timeout, tests) in list(busy.items()):
-            finished, status = os.waitpid(pid, os.WNOHANG)
-            # over its budget in CPU seconds (a loaded machine does not make a mutant late), or blocked
-            # far past it in wall seconds
-            late = not finished and (_cpu_seconds(pid) > timeout or time.monotonic() - t0 > 3 * timeout)
-            if not finished and not late:
-                continue
-            if late:
-                _kill(pid)
-            code_ = None if late else os.waitstatus_to_exitcode(status)
-            m = muts[i]
-            status_ = EXIT.get(code_, "error")
-            line = sources[m.file].splitlines()[m.line - 1].strip()
-            why = equivalent_why(m, line, eqs) if status_ == "survived" else ""
-            out[i] = Outcome(m.file, m.line, m.change, line, status_, len(tests), time.monotonic() - t0, why)
-            if status_ not in ("killed", "hung"):
-                print(f"  survived: {m.file}:{m.line}: {m.change}", flush=True)
-            (copy / m.file).write_text(sources[m.file])
-            shutil.rmtree(copy / ".hypothesis", ignore_errors=True)
-            del busy[pid]
-            free.append(copy)
-            done += 1
-            if done % 20 == 0:
-                print(f"  {done} mutants run ...", flush=True)
-        time.sleep(0.05)
+    try:
+        done = 0
+        while todo or busy:
+            while todo and free:
+                i, m = todo.pop(0)
+                code = sources[m.file].splitlines()[m.line - 1].strip()
+                tests = sel.tests(m, new)
+                why = equivalent_why(m, code, eqs)
+                if not tests and new is not None:
+                    status = "uncovered" if not sel.tests(m) else "survived"
+                    out[i] = Outcome(m.file, m.line, m.change, code, status, 0, 0.0, why)
+                    continue
+                if not tests:
+                    out[i] = Outcome(m.file, m.line, m.change, code, "uncovered", 0, 0.0, why)
+                    continue
+                copy = free.pop()
+                (copy / m.file).write_text(m.source)
+                timeout = floor + factor * sum(sel.seconds[t] for t in tests)
+                budgets = {t: TEST_FLOOR + factor * sel.seconds[t] for t in tests}
+                pid = _fork(copy, tests, copy / "mutant.log", _Watchdog(budgets))
+                busy[pid] = (i, copy, time.monotonic(), timeout, tests)
+            for pid, (i, copy, t0, timeout, tests) in list(busy.items()):
+                finished, status = os.waitpid(pid, os.WNOHANG)
+                # over its budget in CPU seconds (a loaded machine does not make a mutant late), or blocked
+                # far past it in wall seconds
+                late = not finished and (_cpu_seconds(pid) > timeout or time.monotonic() - t0 > 3 * timeout)
+                if not finished and not late:
+                    continue
+                if late:
+                    _kill(pid)
+                code_ = None if late else os.waitstatus_to_exitcode(status)
+                m = muts[i]
+                status_ = EXIT.get(code_, "error")
+                line = sources[m.file].splitlines()[m.line - 1].strip()
+                why = equivalent_why(m, line, eqs) if status_ == "survived" else ""
+                out[i] = Outcome(m.file, m.line, m.change, line, status_, len(tests), time.monotonic() - t0, why)
+                if status_ not in ("killed", "hung"):
+                    print(f"  survived: {m.file}:{m.line}: {m.change}", flush=True)
+                (copy / m.file).write_text(sources[m.file])
+                shutil.rmtree(copy / ".hypothesis", ignore_errors=True)
+                del busy[pid]
+                free.append(copy)
+                done += 1
+                if done % 20 == 0:
+                    print(f"  {done} mutants run ...", flush=True)
+            time.sleep(0.05)
+    finally:  # also when interrupted: no mutant child outlives the run (each is in a session of its own)
+        for pid in busy:
+            _kill(pid)
     return [o for o in out if o is not None]
 
 
-def _load(path: Path) -> tuple[str | None, list[Outcome]]:
-    """The map hash and the outcomes of a ``--json`` file."""
-    data = json.loads(path.read_text())
-    if isinstance(data, list):
-        return None, [Outcome(**o) for o in data]
-    return data["map"], [Outcome(**o) for o in data["outcomes"]]
+def _load(path: Path, option: str = "--rerun") -> tuple[str | None, list[Outcome]]:
+    """The map hash and the outcomes of a ``--json`` file (``SystemExit(2)`` with one line if it is not one)."""
+    try:
+        data = json.loads(path.read_text())
+        if isinstance(data, list):
+            return None, [Outcome(**o) for o in data]
+        return data["map"], [Outcome(**o) for o in data["outcomes"]]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        print(f"mutation: {option} {path}: not the --json output of this script ({exc})", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+def _at_least(low: float, kind: type = int) -> Callable[[str], float]:
+    """An argparse type: a number of ``kind`` that is at least ``low`` (exclusive when ``kind`` is float)."""
+
+    def parse(text: str) -> float:
+        value = kind(text)
+        if value < low or (kind is float and value <= low):
+            raise argparse.ArgumentTypeError(f"must be {'>' if kind is float else '>='} {low:g}, got {text}")
+        return value
+
+    return parse
 
 
 def report(outcomes: list[Outcome]) -> None:
@@ -468,21 +494,32 @@ def _row(name: str, n: int, c: dict[str, int]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--files", nargs="*", help="core files to mutate (globs or substrings; default all)")
-    ap.add_argument("--max-per-file", type=int, default=30, help="mutants sampled per file (0: all)")
+    ap.add_argument("--files", nargs="+", help="core files to mutate (globs or substrings; default all)")
+    ap.add_argument("--max-per-file", type=_at_least(0), default=30, help="mutants sampled per file (0: all)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the sampling")
-    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="mutants run at once")
-    ap.add_argument("--timeout-factor", type=float, default=2.0, help="CPU timeout = floor + factor x traced test time")
-    ap.add_argument("--timeout-floor", type=float, default=20.0, help="seconds")
+    ap.add_argument("--jobs", type=_at_least(1), default=os.cpu_count() or 1, help="mutants run at once")
+    ap.add_argument(
+        "--timeout-factor", type=_at_least(0.0, float), default=2.0, help="CPU timeout = floor + factor x traced time"
+    )
+    ap.add_argument("--timeout-floor", type=_at_least(0.0, float), default=20.0, help="seconds")
     ap.add_argument("--list", action="store_true", help="list the sampled mutants and stop")
     ap.add_argument("--json", type=Path, help="write every outcome here")
     ap.add_argument("--rerun", type=Path, help="a previous --json: run again only its survivors, keep the rest")
     ap.add_argument("--merge", type=Path, nargs="+", help="print one report of these --json files and stop")
     ap.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "marsmarket-mutation")
     args = ap.parse_args(argv)
+    if args.files is not None and not all(f.strip() for f in args.files):
+        ap.error("--files: an empty pattern would match every file")
     if args.merge:
-        report([o for p in args.merge for o in _load(p)[1]])
+        merged: dict[tuple[str, int, str], Outcome] = {}
+        for p in args.merge:  # a mutant in two files (a run and its --rerun) counts once: the later outcome
+            merged.update({(o.file, o.line, o.change): o for o in _load(p, "--merge")[1]})
+        report(list(merged.values()))
         return 0
+    if args.json is not None and not args.json.parent.is_dir():
+        ap.error(f"--json {args.json}: no directory {args.json.parent}")
+    if args.cache.exists() and not args.cache.is_dir():
+        ap.error(f"--cache {args.cache}: not a directory")
     files = core_files(args.files)
     if not files:
         print(f"mutation: --files: no core file matches {args.files}", file=sys.stderr)
@@ -540,5 +577,14 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def _interrupted(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    signal.signal(signal.SIGTERM, _interrupted)  # cleaned up like Ctrl-C: children killed, copies removed
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:
+        print("mutation: interrupted (no --json written)", file=sys.stderr)
+        sys.exit(130)
