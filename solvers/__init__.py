@@ -1,7 +1,7 @@
 """Exact optima, lower bounds and peer baselines of the multi-robot open-path TSP.
 
 Public API: :func:`solve_exact`, :func:`lower_bound`, :func:`solve_routing`,
-:func:`solve_ssi`, :func:`solve_pyvrp`, :func:`solve`, the TSPLIB pair
+:func:`solve_ssi`, :func:`solve_tessi`, :func:`solve_pyvrp`, :func:`solve`, the TSPLIB pair
 :func:`load_tsplib` / :func:`solve_tsplib`, and the result types
 :class:`SolveResult` and :class:`BoundResult`.  Depends on
 ``marsmarket.problem``, ``marsmarket.plan`` and ``marsmarket.errors`` only.
@@ -25,6 +25,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs; at run time see __getattr__
     from marsmarket.solvers.results import BoundResult, SolveResult
     from marsmarket.solvers.routing import solve_routing
     from marsmarket.solvers.ssi import solve_ssi
+    from marsmarket.solvers.tessi import solve_tessi
     from marsmarket.solvers.tour import solve_tsplib
     from marsmarket.solvers.tsplib import TsplibInstance, load_tsplib  # re-exported from marsmarket.formats.tsplib
 
@@ -45,6 +46,7 @@ _WHERE = {
     "SolveResult": "marsmarket.solvers.results",
     "solve_routing": "marsmarket.solvers.routing",
     "solve_ssi": "marsmarket.solvers.ssi",
+    "solve_tessi": "marsmarket.solvers.tessi",
     "solve_tsplib": "marsmarket.solvers.tour",
     "TsplibInstance": "marsmarket.solvers.tsplib",
     "load_tsplib": "marsmarket.solvers.tsplib",
@@ -68,6 +70,7 @@ __all__ = [
     "solve_pyvrp",
     "solve_routing",
     "solve_ssi",
+    "solve_tessi",
     "solve_tsplib",
 ]
 

@@ -12,7 +12,7 @@ from marsmarket.solvers.results import SolveResult
 __all__ = ["METHODS", "solve"]
 
 #: Methods :func:`solve` accepts.
-METHODS = ("exact", "routing", "ssi", "pyvrp")
+METHODS = ("exact", "routing", "ssi", "tessi", "tessiduo", "pyvrp")
 
 
 def solve(
@@ -34,14 +34,16 @@ def solve(
         The problem.
     method
         ``"exact"`` (proven optimum, bound and gap), ``"routing"`` (OR-Tools),
-        ``"ssi"`` (auction) or ``"pyvrp"`` (min-sum only, optional package).
+        ``"ssi"`` (auction), ``"tessi"`` / ``"tessiduo"`` (the auctions of Nunes and
+        Gini 2015, :mod:`~marsmarket.solvers.tessi`) or ``"pyvrp"`` (min-sum only,
+        optional package).
     objective
         ``None`` (the problem's own), ``"minsum"``, ``"minmax"`` (untimed problems),
         ``"makespan"`` or ``"weighted"``
         (:func:`~marsmarket.solvers._formulation.resolve_objective`).
     time_limit
         Seconds; ``None`` means no limit for ``"exact"`` and 5 s for the
-        local-search peers (SSI ignores it).
+        local-search peers (the auctions, SSI and TeSSI, ignore it).
     backend
         Exact back end (``"auto"``, ``"highs"``, ``"cpsat"``, ``"cvxpy"``, ``"subsets"``).
     seed
@@ -53,18 +55,24 @@ def solve(
         Heuristic peers have ``bound=None`` and ``gap=None``, status ``"feasible"``.
         A constrained problem with a task no rover can do alone
         (:func:`marsmarket.timing.unreachable_tasks`) is ``"infeasible"`` for every
-        method, the tasks and reasons in ``message``.
+        method, the tasks and reasons in ``message``; TeSSI still allocates what
+        it can and lists what it left in ``unallocated`` (any task it cannot fit,
+        reachable alone or not).
 
     Examples
     --------
     >>> from marsmarket.problem import Rover, Task
     >>> p = Problem((Rover("r1", 0, 0), Rover("r2", 10, 0)), (Task("a", 1, 0), Task("b", 9, 0)))
-    >>> solve(p, "ssi").objective, solve(p).status
-    (2.0, 'optimal')
+    >>> solve(p, "ssi").objective, solve(p, "tessi").objective, solve(p).status
+    (2.0, 2.0, 'optimal')
     """
     if method not in METHODS:
         raise ValueError(f"method: must be one of {METHODS}, got {method!r}")
     problem, goal, timed = resolve_objective(problem, objective)
+    if method in ("tessi", "tessiduo"):
+        from marsmarket.solvers.tessi import solve_tessi
+
+        return solve_tessi(problem, goal, method)
     if method == "exact":
         from marsmarket.solvers.exact import solve_exact
 

@@ -51,16 +51,19 @@ class SolveResult:
     runtime
         Wall seconds.
     method
-        ``"exact"``, ``"routing"``, ``"ssi"``, ``"pyvrp"`` or ``"tsplib"``.
+        ``"exact"``, ``"routing"``, ``"ssi"``, ``"tessi"``, ``"tessiduo"``, ``"pyvrp"`` or ``"tsplib"``.
     backend
         What ran: ``"highs"``, ``"cpsat"``, ``"cvxpy"``, ``"subsets"``, ``"none"``,
         or the method's own name for a heuristic.
     sense
-        ``"minsum"`` or ``"minmax"``.
+        The objective: ``"minsum"``, ``"minmax"``, ``"makespan"`` or ``"weighted"``.
     message
         Why there is no plan or no proof (e.g. the tasks no rover can do), else ``""``.
     tour
         A TSPLIB closed tour (0-based city order), else ``None``.
+    unallocated
+        ``(task id, why)`` of every task an auction left off its plan
+        (:mod:`~marsmarket.solvers.tessi`, :mod:`~marsmarket.solvers.ssi`), in task order; empty otherwise.
 
     Examples
     --------
@@ -80,6 +83,7 @@ class SolveResult:
     sense: str = "minsum"
     message: str = ""
     tour: tuple[int, ...] | None = None
+    unallocated: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -128,7 +132,19 @@ class SolveResult:
         return self.summary()
 
     def to_json(self) -> dict[str, object]:
-        """A JSON-ready dict (plan as the plan-file object; every number finite or ``None``)."""
+        """A JSON-ready dict (plan as the plan-file object; every number finite or ``None``).
+
+        With a plan, also ``allocated`` (the number of tasks on its routes)
+        and ``unallocated`` (task id -> why it is on no route).
+
+        Examples
+        --------
+        >>> r = SolveResult("unknown", Plan({"r": ["a"]}), None, None, None, 0.0, "tessi", "tessi",
+        ...                 unallocated=(("b", "fits no route"),))
+        >>> d = r.to_json()
+        >>> d["allocated"], d["unallocated"]
+        (1, {'b': 'fits no route'})
+        """
         out: dict[str, object] = {
             "status": self.status,
             "cost": _finite(self.objective),
@@ -141,6 +157,9 @@ class SolveResult:
             "message": self.message,
             "plan": None if self.plan is None else self.plan.to_json(),
         }
+        if self.plan is not None:
+            out["allocated"] = sum(len(seq) for seq in self.plan.routes.values())
+            out["unallocated"] = dict(self.unallocated)
         if self.tour is not None:
             out["tour"] = [int(c) + 1 for c in self.tour]  # TSPLIB numbers cities from 1
         return out

@@ -25,6 +25,7 @@ from marsmarket.errors import InfeasibleError
 from marsmarket.insertion import insertion_costs
 from marsmarket.plan import Plan
 from marsmarket.problem import Problem
+from marsmarket.solvers._auction import sequential_auction, unallocated_reasons
 from marsmarket.solvers._common import routes_value
 from marsmarket.solvers._feasible import feasible_insertions
 from marsmarket.solvers._formulation import resolve_objective
@@ -88,32 +89,12 @@ def ssi_timed(problem: Problem, objective: str) -> tuple[list[list[int]], list[i
     >>> ssi_timed(p, "minsum")
     ([[0]], [1])
     """
-    n, m = problem.n_tasks, problem.n_rovers
-    routes: list[list[int]] = [[] for _ in range(m)]
-    bids = np.full((m, n), np.inf)
-    where = np.zeros((m, n), dtype=np.intp)
-    open_mask = np.ones(n, dtype=bool)
 
-    def rebid(k: int) -> None:
-        ts = np.flatnonzero(open_mask & problem.capable[k])
-        bids[k] = np.inf
-        bid, pos, _ = feasible_insertions(problem, k, routes[k], ts, objective)
-        bids[k, ts], where[k, ts] = bid, pos
+    def bids(k: int, route: list[int], ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        bid, pos, _ = feasible_insertions(problem, k, route, ts, objective)
+        return bid, pos
 
-    for k in range(m):
-        rebid(k)
-    for _ in range(n):
-        masked = np.where(open_mask[None, :], bids, np.inf)
-        best = masked.min(initial=np.inf)
-        if not np.isfinite(best):
-            break
-        ks, ts = np.nonzero(masked <= best + 1e-12 * max(1.0, abs(best)))
-        order = np.lexsort((ks, ts))
-        k, t = int(ks[order[0]]), int(ts[order[0]])
-        routes[k].insert(int(where[k, t]), t)
-        open_mask[t] = False
-        rebid(k)
-    return routes, np.flatnonzero(open_mask).tolist()
+    return sequential_auction(problem, bids)
 
 
 def solve_ssi(problem: Problem, objective: str | None = None) -> SolveResult:
@@ -132,7 +113,8 @@ def solve_ssi(problem: Problem, objective: str | None = None) -> SolveResult:
     SolveResult
         The plan, its recomputed cost, runtime and ``method="ssi"``; on a timed problem
         where some task fits no route, status ``"unknown"``, the partial plan, no
-        objective, and the unallocated tasks named in ``message``.
+        objective, and the unallocated tasks named in ``message`` and listed with
+        their reasons in ``unallocated``.
 
     References
     ----------
@@ -156,7 +138,7 @@ def solve_ssi(problem: Problem, objective: str | None = None) -> SolveResult:
             names = ", ".join(repr(problem.tasks[t].id) for t in left)
             return SolveResult(
                 "unknown", plan, None, None, None, time.perf_counter() - t0, "ssi", "ssi", goal,
-                f"tasks fit no route: {names}",
+                f"tasks fit no route: {names}", unallocated=tuple(unallocated_reasons(problem, left).items()),
             )  # fmt: skip
         return SolveResult.heuristic(plan, routes_value(problem, routes, goal), time.perf_counter() - t0, "ssi", goal)
     routes = ssi_routes(problem, goal)

@@ -81,3 +81,41 @@ def timed_problem(seed: int, max_tasks: int = 5, max_rovers: int = 3, twins: boo
     if twins:
         rovers = [dataclasses.replace(rovers[0], id=f"r{k}") for k in range(m)]
     return Problem(tuple(rovers), tuple(tasks), objective=_OBJECTIVES[seed % 3], alpha=0.5)
+
+
+@st.composite
+def timed_problems(draw: st.DrawFn, max_tasks: int = 8, max_rovers: int = 3) -> Problem:
+    """A random constrained problem: tight or wide windows, shifts that end early or late, capacities that bind.
+
+    Each task has no window, a tight one (5-15 s) or a wide one (up to 200 s)
+    opening in the first 100 s, and a demand of 0-2; each rover may have a
+    shift (starting in the first 20 s, ending after 40-300 s), an open,
+    returning or lander end, a capacity of 1-4, and speed 1 or 2.
+    """
+    m = draw(st.integers(1, max_rovers))
+    n = draw(st.integers(1, max_tasks))
+    tasks = []
+    for j in range(n):
+        kind = draw(st.sampled_from(["none", "tight", "wide"]))
+        window = None
+        if kind != "none":
+            opens = draw(st.floats(0, 100).map(lambda x: round(x, 1)))
+            width = draw(st.floats(5, 15) if kind == "tight" else st.floats(15, 200))
+            window = (opens, opens + round(width, 1))
+        duration = draw(st.sampled_from([0.0, 2.0, 5.0]))
+        demand = float(draw(st.integers(0, 2)))
+        tasks.append(Task(f"t{j}", draw(coord), draw(coord), duration, window=window, demand=demand))
+    rovers = []
+    for k in range(m):
+        shift = None
+        if draw(st.booleans()):
+            start = draw(st.floats(0, 20).map(lambda x: round(x, 1)))
+            shift = (start, start + draw(st.sampled_from([40.0, 120.0, 300.0])))
+        end: str | tuple[float, float] = draw(st.sampled_from(["open", "return", "lander"]))
+        if end == "lander":
+            end = (draw(coord), draw(coord))
+        capacity = draw(st.one_of(st.none(), st.integers(1, 4).map(float)))
+        speed = draw(st.sampled_from([1.0, 2.0]))
+        rovers.append(Rover(f"r{k}", draw(coord), draw(coord), speed, shift=shift, end=end, capacity=capacity))
+    objective = draw(st.sampled_from(["minsum", "makespan", "weighted"]))
+    return Problem(tuple(rovers), tuple(tasks), objective=objective, alpha=draw(st.sampled_from([0.0, 0.5, 1.0])))
