@@ -222,6 +222,8 @@ def unreachable_tasks(problem: Problem) -> dict[str, str]:
     ...     print(tid, "-", why)
     far - no rover can start it by its window's close (50 s) and finish within its shift
     heavy - its demand 3 exceeds every capable rover's capacity
+    >>> unreachable_tasks(Problem((Rover("r", 0, 0, shift=(0, 10)),), (Task("t", 20, 0),)))
+    {'t': 'no rover can reach it and finish within its shift'}
     """
     out: dict[str, str] = {}
     if problem.n_tasks == 0:
@@ -243,6 +245,6 @@ def unreachable_tasks(problem: Problem) -> dict[str, str]:
             out[task.id] = f"its demand {task.demand:g} exceeds every capable rover's capacity"
         elif not (capable[:, j] & fits[:, j] & on_time[:, j] & in_shift[:, j]).any():
             close_j = float(problem.windows[j, 1])
-            by = f"by its window's close ({close_j:g} s) and " if np.isfinite(close_j) else ""
-            out[task.id] = f"no rover can start it {by}finish within its shift"
+            when = f"start it by its window's close ({close_j:g} s)" if np.isfinite(close_j) else "reach it"
+            out[task.id] = f"no rover can {when} and finish within its shift"
     return out
