@@ -30,12 +30,17 @@ def register(sub: Any) -> None:
     )
     p.add_argument(
         "--method",
-        choices=["exact", "routing", "ssi", "pyvrp"],
+        choices=["exact", "routing", "ssi", "tessi", "tessiduo", "pyvrp"],
         default="exact",
-        help="exact (proven optimum), routing (OR-Tools), ssi (sequential auction), pyvrp",
+        help="exact (proven optimum), routing (OR-Tools), ssi (sequential auction), tessi / tessiduo (auctions with "
+        "makespan / makespan + alpha * minsum bids, Nunes and Gini 2015; tasks they cannot fit are reported "
+        "unallocated), pyvrp",
     )
     p.add_argument(
-        "--time-limit", type=pos_seconds, default=None, help="seconds (default: none for exact, 5 for peers)"
+        "--time-limit",
+        type=pos_seconds,
+        default=None,
+        help="seconds (default: none for exact, 5 for routing and pyvrp; ignored by the auctions ssi, tessi, tessiduo)",
     )
     p.add_argument("--plot", metavar="FILE.png", help="draw the routes (PNG)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -97,7 +102,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         return _solve_tsplib(args, source)
     from marsmarket.solvers import solve
 
-    problem = load_problem(args, "solve" if args.method in ("exact", "ssi") else "routing")
+    problem = load_problem(args, "solve" if args.method in ("exact", "ssi", "tessi", "tessiduo") else "routing")
     try:
         with progress(args if args.time_limit else argparse.Namespace(no_progress=True), "solve", args.time_limit):
             res = solve(problem, args.method, args.objective, args.time_limit, seed=args.seed)
@@ -127,5 +132,6 @@ def cmd_solve(args: argparse.Namespace) -> int:
     obj["routes"] = {} if res.plan is None else {r: list(seq) for r, seq in res.plan.routes.items()}
     del obj["plan"]
     obj["written"] = written
-    emit(args, obj, f"{problem.describe()}\n{res.summary()}" + "".join(f"\n  wrote {f}" for f in written))
+    left = "".join(f"\n  unallocated {tid!r}: {why}" for tid, why in res.unallocated)
+    emit(args, obj, f"{problem.describe()}\n{res.summary()}{left}" + "".join(f"\n  wrote {f}" for f in written))
     return 0 if res.status in ("optimal", "feasible") else 1

@@ -185,3 +185,57 @@ def test_solve_refuses_minmax_on_a_timed_scenario(capsys: pytest.CaptureFixture[
     assert main(["solve", day, "--objective", "minmax"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "makespan" in err
+
+
+@pytest.mark.parametrize("method", ["tessi", "tessiduo"])
+def test_solve_tessi_json_reports_the_allocation_and_verifies(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, method: str
+) -> None:
+    """`solve --method tessi --json` on a constrained day: every task allocated (`allocated`, empty `unallocated`),
+    a feasible plan that `verify` finds valid at the printed cost."""
+    day = _day(tmp_path, "--windows", "4000", "--shift", "20000", "--return", "--capacity", "6")
+    capsys.readouterr()
+    code, d = _run(capsys, "solve", day, "--method", method, "--json")
+    assert code == 0 and d["status"] == "feasible" and d["method"] == method and d["sense"] == "minsum"
+    assert d["allocated"] == 8 and d["unallocated"] == {} and d["bound"] is None
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps({"routes": d["routes"], "claimed_cost": d["cost"]}))
+    code, v = _run(capsys, "verify", str(plan), "--scenario", day, "--json")
+    assert code == 0 and v["valid"] is True
+
+
+def test_solve_tessi_names_what_it_leaves_and_exits_1(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """A day too short for every rock: tessi prints the partial plan, each task it left with the reason, exit 1."""
+    path = tmp_path / "short.toml"
+    path.write_text(
+        '[[rovers]]\nid = "r"\nx = 0\ny = 0\nshift = [0, 20]\n\n'
+        '[[tasks]]\nid = "a"\nx = 10\ny = 0\n\n'
+        '[[tasks]]\nid = "b"\nx = 0\ny = 12\n\n'
+        '[[tasks]]\nid = "far"\nx = 40\ny = 0\n'
+    )
+    code, d = _run(capsys, "solve", str(path), "--method", "tessi", "--json")
+    assert code == 1 and d["status"] == "infeasible" and d["cost"] is None
+    assert d["routes"] == {"r": ["a"]} and d["allocated"] == 1
+    assert set(d["unallocated"]) == {"b", "far"} and "shift" in d["unallocated"]["far"]
+    assert main(["solve", str(path), "--method", "tessi"]) == 1
+    out = capsys.readouterr().out
+    assert "tessi: infeasible" in out and "unallocated 'b': fits no rover's route" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "field"),
+    [
+        (["solve", str(TSPLIB / "eil51.tsp"), "--method", "tessi"], "--method"),
+        (["--objective", "minmax"], "objective"),
+    ],
+)
+def test_solve_tessi_refuses_what_it_cannot_plan(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, argv: list[str], field: str
+) -> None:
+    """TeSSI on a TSPLIB tour, or with the untimed min-max on a windowed day: one line naming the option, exit 2."""
+    if argv[0] != "solve":
+        argv = ["solve", _day(tmp_path, "--windows", "3000"), "--method", "tessi", *argv]
+        capsys.readouterr()
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and field in err
