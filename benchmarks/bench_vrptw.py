@@ -1,10 +1,22 @@
-"""Benchmark the constrained solvers on Solomon's VRPTW instances (issue 27): proofs, bounds, peer gaps.
+"""Benchmark the constrained solvers on Solomon's VRPTW instances (issues 27, 28): proofs, bounds, peer gaps, auctions.
 
 A script, not a test: it measures and prints.  Run from the repository root:
 
-    python benchmarks/bench_vrptw.py              # everything (about 40 min on 2 shared cores)
+    python benchmarks/bench_vrptw.py              # everything (about 40 min on 2 shared cores), auctions last
     python benchmarks/bench_vrptw.py --quick      # 25-customer proofs only, 60 s limit
     python benchmarks/bench_vrptw.py --quick --objective makespan   # the same instances, makespan
+    python benchmarks/bench_vrptw.py --auctions   # SSI, TeSSI, TeSSIduo on every instance (seconds)
+    python benchmarks/bench_vrptw.py --auctions --fleet 5   # the same with the first 5 vehicles only
+
+The auctions table (:func:`auctions`) gives, per instance and method, the
+allocation rate, the travel (DIMACS) and makespan of the plan (of the
+allocated tasks when some are left), the gap of the travel to the published
+optimum when every task is allocated by the whole fleet, and wall and CPU
+seconds.  Methods: ``ssi`` (min-sum bids, the instance's objective),
+``ssi-makespan`` (SSI bidding the rover's end time after the insertion, the
+MiniMax rule: what TeSSI would be if it bid the new makespan rather than its
+increase), ``tessi`` and ``tessiduo`` (:mod:`marsmarket.solvers.tessi`,
+``alpha`` 1: the paper's ``a = 0.5``).
 
 Instances (tests/data/vrptw/, sources in its README): Solomon's C101 and
 RC208 (100 customers), and sixteen 25-customer instances of the six families
@@ -19,7 +31,9 @@ literature's cost is travel only, so travel = minsum - sum of service times
 is what is printed beside it.
 
 Published optima (:data:`PUBLISHED`, travel, DIMACS convention): RC208 (100
-customers) 776.1, the optimum in PyVRP's ``tests/data/RC208.sol``; the
+customers) 776.1, the optimum in PyVRP's ``tests/data/RC208.sol``; C101 (100
+customers) 827.3, the optimum in the ``vrplib`` package's ``tests/data/C101.sol``
+(both copied in ``tests/data/vrptw/``, sources in its README); the
 25-customer optima as tabulated in ``instances/solomon/bkv.csv`` of
 https://github.com/mrpritt/attention-learn-to-route at commit
 1a395dcf19d063b9acfb38d4676658ba3ecb0cc6 (rows ``<NAME>.25``, source kind
@@ -42,7 +56,8 @@ from marsmarket.formats.solomon import load_solomon
 from marsmarket.formats.vrplib import load_vrplib
 from marsmarket.gap import relative_gap
 from marsmarket.problem import Problem
-from marsmarket.solvers import pyvrp_available, solve_exact, solve_pyvrp, solve_routing
+from marsmarket.solvers import pyvrp_available, solve, solve_exact, solve_pyvrp, solve_routing
+from marsmarket.timing import routes_objective
 
 __all__ = ["main"]
 
@@ -50,7 +65,7 @@ DATA = Path(__file__).resolve().parent.parent / "tests" / "data" / "vrptw"
 
 #: Published travel optima (DIMACS convention) this script compares with; sources in the module docstring.
 PUBLISHED = {
-    "RC208": 776.1,
+    "C101": 827.3, "RC208": 776.1,
     "C101.25": 191.3, "C102.25": 190.3, "C105.25": 191.3, "R101.25": 617.1, "R102.25": 547.1,
     "R105.25": 530.5, "RC101.25": 461.1, "RC102.25": 351.8, "RC105.25": 411.3,
     "C201.25": 214.7, "C202.25": 214.7, "R201.25": 463.3, "R202.25": 410.5, "RC201.25": 360.2,
@@ -142,6 +157,41 @@ def rc208(mip_limit: float, peer_limits: tuple[float, ...]) -> None:
     )
 
 
+#: The auctions of :func:`auctions`: label -> (``solve`` method, objective the bids follow; ``None``: the instance's).
+AUCTIONS = {
+    "ssi": ("ssi", None),
+    "ssi-makespan": ("ssi", "makespan"),
+    "tessi": ("tessi", None),
+    "tessiduo": ("tessiduo", None),
+}
+
+
+def auctions(problems: dict[str, Problem], fleet: int | None = None) -> None:
+    """Allocation rate, travel, makespan, wall and CPU of each auction on each instance (``fleet``: first rovers)."""
+    print(f"\nAuctions, {'every vehicle of the file' if fleet is None else f'the first {fleet} vehicles'}")
+    print("| instance | method | allocated | travel | gap to published | makespan | wall ms | CPU ms |")
+    print("|---|---|---|---|---|---|---|---|")
+    for p in problems.values():
+        if fleet is not None:
+            p = dataclasses.replace(p, rovers=p.rovers[:fleet])
+        timed = dataclasses.replace(p, objective="makespan")
+        for label, (method, objective) in AUCTIONS.items():
+            w0, c0 = time.perf_counter(), time.process_time()
+            res = solve(p, method, objective)
+            wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+            routes = [] if res.plan is None else res.plan.to_indices(p)
+            done = sum(len(r) for r in routes)
+            travel = sum(p.route_travel(k, r) for k, r in enumerate(routes))
+            makespan = routes_objective(timed, routes) if routes else None
+            published = PUBLISHED.get(p.name) if fleet is None and done == p.n_tasks else None
+            gap = "-" if published is None else f"{100 * (relative_gap(travel, published) or 0.0):.1f}%"
+            print(
+                f"| {p.name} | {label} | {done}/{p.n_tasks} ({100 * done / max(1, p.n_tasks):.0f}%) | {travel:.1f} "
+                f"| {gap} | {_fmt(makespan)} | {1000 * wall:.1f} | {1000 * cpu:.1f} |",
+                flush=True,
+            )
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print Markdown tables."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -150,10 +200,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mip-limit", type=float, default=300.0, help="seconds of the MIP on RC208")
     ap.add_argument("--objective", choices=("minsum", "makespan"), default="minsum", help="of the 25-customer proofs")
     ap.add_argument("--only", nargs="+", choices=SMALL, help="these 25-customer instances only")
+    ap.add_argument(
+        "--auctions", action="store_true", help="the auctions table only (C101, RC208, the 25-customer set)"
+    )
+    ap.add_argument("--fleet", type=int, default=None, help="with --auctions: the first FLEET vehicles only")
     args = ap.parse_args(argv)
+    if args.fleet is not None and (not args.auctions or args.fleet < 1):
+        ap.error("--fleet: a positive number of vehicles, with --auctions")
+    if args.auctions:
+        auctions({**instances(), **small(tuple(args.only or SMALL))}, args.fleet)
+        return 0
     proofs(small(tuple(args.only or SMALL)), 60.0 if args.quick else args.proof_limit, args.objective)
     if not args.quick:
         rc208(args.mip_limit, (10.0, 60.0))
+        auctions({**instances(), **small()})
     return 0
 
 
