@@ -13,6 +13,7 @@ from marsmarket.plan import Plan
 from marsmarket.problem import Problem, Rover, Task
 from marsmarket.scenarios import mars
 from marsmarket.solvers import solve, solve_exact
+from marsmarket.solvers._auction import NO_ROOM
 from marsmarket.solvers._feasible import feasible_insertions
 from marsmarket.solvers._formulation import resolve_objective
 from marsmarket.solvers._timed import timed_formulation
@@ -104,7 +105,8 @@ def test_a_demand_above_every_capacity_is_named() -> None:
 
 
 def test_tasks_that_fit_alone_but_not_together_are_proven_infeasible() -> None:
-    """Each task fits the one rover, the two do not (capacity): the MIP proves infeasibility; SSI names the leftover."""
+    """Each task fits the one rover, the two do not (capacity): the MIP proves infeasibility; SSI names the leftover
+    and lists it unallocated for want of room."""
     p = Problem((Rover("r", 0, 0, capacity=1.0),), (Task("a", 1, 0, demand=1.0), Task("b", 2, 0, demand=1.0)))
     assert brute_force(p)[0] == math.inf
     res = solve_exact(p)
@@ -112,6 +114,7 @@ def test_tasks_that_fit_alone_but_not_together_are_proven_infeasible() -> None:
     ssi = solve(p, "ssi")
     assert ssi.status == "unknown" and ssi.objective is None and "'b'" in ssi.message
     assert ssi.plan is not None and ssi.plan.routes["r"] == ("a",)
+    assert ssi.to_json()["unallocated"] == {"b": NO_ROOM} and ssi.to_json()["allocated"] == 1
 
 
 def test_the_mip_start_of_a_feasible_plan_meets_every_row() -> None:
