@@ -18,6 +18,13 @@ consistent (and whose load fits its capacity), and bids the best one:
   ``a = 0.5``) and distance counted as the minsum cost (travel time plus
   the task's duration, the same for every position and rover of one task).
 
+TeSSI bids the *increase*, as the market's bids are changes of the rover's
+cost; the public implementations read (``anenriquez/mrta``'s bidding rules)
+bid the rover's makespan after the insertion, the same position choice but
+another ranking across rovers and tasks: that rule is SSI's under
+``makespan`` (``solve(problem, "ssi", "makespan")``, ``ssi-makespan`` in
+``benchmarks/bench_vrptw.py``).
+
 The lowest bid wins (ties: lowest task index, then lowest rover index), the
 winner inserts the task where it bid, and the auction goes on until every
 task is allocated or no rover can fit any open task; those stay
