@@ -28,7 +28,7 @@ Every MIP run is warm-started with the best feasible plan known (a cut
 never removes a real plan; :func:`marsmarket.solvers._common.run_mip` works around
 two HiGHS 1.16 presolve defects), and a solution with cycles is repaired by
 cheapest insertion into a feasible plan (feasible insertion,
-:mod:`marsmarket.solvers._feasible`, on the constrained model), so a time
+:mod:`marsmarket.feasible`, on the constrained model), so a time
 limit still leaves a plan.  On the constrained model a plan is kept, and
 a proof accepted, only when :mod:`marsmarket.timing` finds it feasible; a
 MIP HiGHS proves infeasible is reported so (``RawSolution.infeasible``).
@@ -50,6 +50,7 @@ import highspy
 import numpy as np
 from highspy.highs import HighsCallbackEvent
 
+from marsmarket.feasible import feasible_repair, routes_feasible
 from marsmarket.insertion import insertion_costs
 from marsmarket.problem import Problem
 from marsmarket.solvers._arcs import ArcModel, cut_row, degree_rows, routes_from_values, subtours
@@ -63,7 +64,6 @@ from marsmarket.solvers._common import (
     rss_mb,
     run_mip,
 )
-from marsmarket.solvers._feasible import feasible_repair, routes_feasible
 from marsmarket.solvers._formulation import formulation, resolve_objective
 from marsmarket.solvers._separation import add_two_cycle_cuts, fractional_cuts
 

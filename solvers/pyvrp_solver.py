@@ -38,11 +38,11 @@ from typing import Any
 import numpy as np
 
 from marsmarket.errors import InfeasibleError
+from marsmarket.feasible import routes_feasible
 from marsmarket.plan import Plan
 from marsmarket.problem import Problem
 from marsmarket.solvers._arcs import needs_per_rover
 from marsmarket.solvers._common import routes_value
-from marsmarket.solvers._feasible import routes_feasible
 from marsmarket.solvers._formulation import resolve_objective
 from marsmarket.solvers._timed import interchangeable
 from marsmarket.solvers.results import SolveResult

@@ -45,10 +45,10 @@ import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from marsmarket.errors import InfeasibleError
+from marsmarket.feasible import routes_feasible
 from marsmarket.plan import Plan
 from marsmarket.problem import Problem
 from marsmarket.solvers._common import routes_value, solver_logs
-from marsmarket.solvers._feasible import routes_feasible
 from marsmarket.solvers._formulation import resolve_objective
 from marsmarket.solvers.results import SolveResult
 

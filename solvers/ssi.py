@@ -9,7 +9,7 @@ auction is deterministic.
 
 On a problem with windows, shifts, end points or capacities
 (:func:`marsmarket.solvers._formulation.resolve_objective`) a rover bids only
-where the task fits (:func:`marsmarket.solvers._feasible.feasible_insertions`:
+where the task fits (:func:`marsmarket.feasible.feasible_insertions`:
 the increase of its min-sum cost, its route's end time after the insertion
 for ``makespan``, their weighted sum for ``weighted``); a task that fits no
 route when no bid is left stays unallocated and is reported.
@@ -22,11 +22,11 @@ import time
 import numpy as np
 
 from marsmarket.errors import InfeasibleError
+from marsmarket.feasible import feasible_insertions
 from marsmarket.insertion import insertion_costs
 from marsmarket.plan import Plan
 from marsmarket.problem import Problem
 from marsmarket.solvers._common import routes_value
-from marsmarket.solvers._feasible import feasible_insertions
 from marsmarket.solvers._formulation import resolve_objective
 from marsmarket.solvers.results import SolveResult
 

@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import logging
 
+from marsmarket.feasible import routes_feasible
 from marsmarket.problem import Problem
 from marsmarket.solvers._common import routes_value
-from marsmarket.solvers._feasible import routes_feasible
 from marsmarket.solvers._formulation import untimed
 from marsmarket.solvers.pyvrp_solver import pyvrp_available, solve_pyvrp
 from marsmarket.solvers.ssi import ssi_routes, ssi_timed

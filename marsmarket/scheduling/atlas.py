@@ -114,6 +114,12 @@ class Atlas:
         self._durations = np.zeros(size)
         self._capable = np.zeros(size, dtype=bool)
         self._start = np.zeros(size)
+        self._windows = np.tile(np.array([0.0, np.inf]), (size, 1))
+        self._demands = np.zeros(size)
+        self._end = np.zeros(size)
+        #: whether the rover or a task it knows has a window, demand, shift, end point or capacity
+        #: (the scheduler then plans with them, :mod:`marsmarket.feasible`); never reset
+        self.constrained = rover.shift is not None or rover.end != "open" or rover.capacity is not None
         self._listeners: list[Callable[[int], None]] = []
         self.dist = Distances(self)
         self.learn(tasks)
@@ -157,6 +163,21 @@ class Atlas:
         return self._start[: self.n]
 
     @property
+    def windows(self) -> np.ndarray:
+        """``(open, close)`` of the known tasks, shape (n, 2) (no window: ``(0, inf)``)."""
+        return self._windows[: self.n]
+
+    @property
+    def demands(self) -> np.ndarray:
+        """Demands of the known tasks."""
+        return self._demands[: self.n]
+
+    @property
+    def end(self) -> np.ndarray:
+        """Distances (m) from every known task to the rover's end point (0 if its end is open)."""
+        return self._end[: self.n]
+
+    @property
     def capacity(self) -> int:
         """How many tasks the arrays hold before they grow (arrays indexed by task are at least this long)."""
         return int(self._durations.size)
@@ -194,12 +215,22 @@ class Atlas:
             self._durations = _grown(self._durations, size, 0.0)
             self._capable = _grown(self._capable, size, False)
             self._start = _grown(self._start, size, 0.0)
+            self._windows = _grown(self._windows, size, 0.0)
+            self._windows[first:, 1] = np.inf
+            self._demands = _grown(self._demands, size, 0.0)
+            self._end = _grown(self._end, size, 0.0)
         self._x[first:n] = [t.x for t in new]
         self._y[first:n] = [t.y for t in new]
         self._durations[first:n] = [t.duration for t in new]
         self._capable[first:n] = [self.rover.can_do(t) for t in new]
         x, y = self.position
         self._start[first:n] = self._from(x, y, slice(first, n))
+        self._windows[first:n] = [t.window or (0.0, np.inf) for t in new]
+        self._demands[first:n] = [t.demand for t in new]
+        if self.rover.returns:  # marsmarket.problem's end_dist, from the rover's end point
+            ex, ey = self.rover.end_xy
+            self._end[first:n] = self._from(float(ex), float(ey), slice(first, n))
+        self.constrained = self.constrained or any(t.window is not None or t.demand != 0.0 for t in new)
         for j, t in enumerate(new, first):
             self.ids.append(t.id)
             self.index[t.id] = j

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from solvers_strategies import timed_problem
 
+from marsmarket.feasible import feasible_insertions
 from marsmarket.plan import Plan
 from marsmarket.problem import Problem, Rover, Task
 from marsmarket.scenarios import mars
 from marsmarket.solvers import solve, solve_exact
-from marsmarket.solvers._feasible import feasible_insertions
 from marsmarket.solvers._formulation import resolve_objective
 from marsmarket.solvers._timed import timed_formulation
 from marsmarket.timing import plan_objective, route_schedule, route_violations
