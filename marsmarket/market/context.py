@@ -39,6 +39,11 @@ class MarketContext:
         The auction mode (NRTA, OTrand, OTfirst, OTnorm, OTafter).
     mapa
         The most awards per OpTrader auction (Goldberg et al. 2003, Sec. 5).
+    constrained
+        Whether the rovers plan with windows, shifts, end points or
+        capacities (:mod:`marsmarket.feasible`): then a task that no rover can
+        fit draws no bid, and the market may end with it still held by the
+        OpTrader (:class:`~marsmarket.market.optrader.OpTrader`).
 
     Examples
     --------
@@ -55,6 +60,7 @@ class MarketContext:
     team: Team
     mode: Mode
     mapa: int = 1
+    constrained: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.mapa, bool) or not isinstance(self.mapa, int) or not 1 <= self.mapa <= 10_000:

@@ -35,6 +35,14 @@ class OpTrader(MarketTrader):
     ``mapa`` tasks per auction and never more than one to one bidder, by
     the lowest bids or, in OTrand, at random.
 
+    Under constraints (``ctx.constrained``) a rover bids on no task it cannot
+    fit into its schedule.  An auction of the OpTrader's that draws no bid
+    at all therefore means that no rover can fit any task it holds now: it
+    keeps them, offers them again at each of its turns (a schedule that
+    changed may fit one), and lets the market end while nothing changes
+    (``op_left`` is false until it holds a task again or a bid comes); the
+    tasks are reported as unallocated.
+
     It is built from the scientists' ``tasks`` (their request, in its order)
     and the team's ``roster`` (each rover's declared capabilities), never
     from a whole problem: it knows no rover's position.
@@ -55,6 +63,8 @@ class OpTrader(MarketTrader):
         unassignable = set(roster.unassignable(self.tasks.values()))
         self._held: list[str] = list(self.tasks)
         self.unassignable: tuple[str, ...] = tuple(t for t in self._held if t in unassignable)
+        self._constrained = ctx.constrained
+        self._no_takers = False  # its last auction drew no bid (under constraints: nobody can fit its tasks)
 
     def holdings(self) -> tuple[str, ...]:
         return tuple(self._held)
@@ -74,6 +84,7 @@ class OpTrader(MarketTrader):
     def hold(self, task: str) -> None:
         """Hold ``task`` (again), keeping the request's order."""
         self._held = sorted({*self._held, task}, key=self.order.__getitem__)
+        self._no_takers = False
 
     def release(self, tasks: set[str]) -> None:
         """Forget tasks the rovers already hold at the start."""
@@ -101,18 +112,19 @@ class OpTrader(MarketTrader):
         return min(3, self.mapa) if combinatorial and self.mapa > 1 else 0
 
     def op_left(self, tok: YourTurn) -> bool:
-        return bool(self.offerable())
+        return bool(self.offerable()) and not self._no_takers
 
     def may_end(self, tok: YourTurn) -> bool:
-        return not self.offerable()
+        return not self.op_left(tok)
 
     def changed_while_parked(self) -> bool:
-        return bool(self.offerable())
+        return bool(self.offerable()) and not self._no_takers
 
     def clear(self, rec: AuctionRecord) -> None:
         """Award up to MAPA tasks: the lowest bids (or at random), one per bidder."""
         rec.random = self.random_awards
         rec.reserves = {t: float("inf") for t in rec.offered}
+        self._no_takers = self._constrained and not self.random_awards and not rec.bids
         if self.random_awards:
             live = [r for r in self.team.robots if r not in self.down]
             choices = clear_random(self.capable, rec.offered, live, self.mapa, self.rng)

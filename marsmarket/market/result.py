@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from marsmarket.bus.sim import Envelope
+from marsmarket.market.constrained import unallocated_reasons
 from marsmarket.plan import Plan, PlanCost
 from marsmarket.problem import Problem
 
@@ -69,8 +70,9 @@ class MarketResult:
     unassigned
         Tasks no rover can do (they stay with the OpTrader).
     unallocated
-        Tasks a rover could do that the OpTrader still holds (only when the
-        run is not quiescent).
+        Tasks a rover could do that the OpTrader still holds: when the run is
+        not quiescent, or, under windows, shifts, end points or capacities,
+        tasks that no rover could fit (:attr:`unallocated_reasons`).
     pending
         Tasks whose award is still unacknowledged (only when the run is
         blocked by a trader that is down).
@@ -103,6 +105,16 @@ class MarketResult:
     clearing: str = "paper"
     contracts: str = "single"
     pricing: str = "insertion"
+
+    @property
+    def allocated(self) -> int:
+        """Tasks in the rovers' routes."""
+        return sum(len(seq) for seq in self.plan.routes.values())
+
+    @property
+    def unallocated_reasons(self) -> dict[str, str]:
+        """Why each unallocated task found no rover (:func:`marsmarket.market.constrained.unallocated_reasons`)."""
+        return unallocated_reasons(self.problem, self.unallocated) if self.quiescent else {}
 
     @property
     def costs(self) -> PlanCost:
@@ -139,6 +151,9 @@ class MarketResult:
             lines.append(f"  unassigned (no rover can do): {', '.join(self.unassigned)}")
         if self.unallocated:
             lines.append(f"  still with the OpTrader: {', '.join(self.unallocated)}")
+            lines.extend(f"    {t}: {why}" for t, why in self.unallocated_reasons.items())
+        if self.problem.constrained:
+            lines.append(f"  allocated {self.allocated} of {self.problem.n_tasks} tasks")
         if self.pending:
             lines.append(f"  awards in flight (a trader is down): {', '.join(self.pending)}")
         for rover, seq in self.plan.routes.items():
@@ -176,7 +191,10 @@ class MarketResult:
             "quiescent": self.quiescent,
             "auction_time": self.auction_time,
             "unassigned": list(self.unassigned),
+            "allocated": self.allocated,
+            "allocation_rate": self.allocated / self.problem.n_tasks if self.problem.n_tasks else 1.0,
             "unallocated": list(self.unallocated),
+            "unallocated_reasons": self.unallocated_reasons,
             "pending": list(self.pending),
             "routes": {r: list(seq) for r, seq in self.plan.routes.items()},
             "messages": dict(self.messages),

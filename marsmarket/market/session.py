@@ -22,6 +22,7 @@ import numpy as np
 from marsmarket.bus.base import Envelope
 from marsmarket.bus.sim import BusObserver, Codec, Faults, SimBus, Simulation
 from marsmarket.errors import InputError
+from marsmarket.market.constrained import constrained_refusal
 from marsmarket.market.context import MarketContext
 from marsmarket.market.ledger import Account, Ledger
 from marsmarket.market.messages import Award, Probe, Quiescent, YourTurn
@@ -170,6 +171,9 @@ class MarketSession:
         names = [r.id for r in problem.rovers]
         if OPTRADER in names:
             raise InputError(f"rover id {OPTRADER!r} is reserved for the OpTrader", field="rovers")
+        refusal = constrained_refusal(problem, mode, config, faults)
+        if refusal is not None:
+            raise refusal
         self.problem = problem
         self.mode = Mode.parse(mode)
         self.mapa = int(mapa)
@@ -188,7 +192,7 @@ class MarketSession:
         waits = np.random.SeedSequence([self.seed, 1]).spawn(len(names))  # asynchronous opening jitter
         cfg = self.config
         agents = agents or AgentFactory()
-        ctx = MarketContext(self.sim, self.bus, cfg, self.team, self.mode, self.mapa)
+        ctx = MarketContext(self.sim, self.bus, cfg, self.team, self.mode, self.mapa, problem.constrained)
         # each rover knows only itself; the OpTrader the tasks and the roster (docs/architecture.md); with a
         # codec each agent is built from the bytes of its own configuration, sharing no object with another
         own = self._own

@@ -15,12 +15,17 @@ after every move), and every improving move applied marks its own new edges
 dirty.  Started with every edge dirty it is an ordinary full local search.
 Only strictly improving moves are taken, so the route never gets longer.
 Distances are symmetric (a reversed segment keeps its length).
+
+Under windows, a shift or a capacity the search is given a feasibility test
+of a whole path: at each dirty edge the improving moves are tried best
+first and the first feasible one is applied, so a feasible route stays
+feasible (:mod:`marsmarket.scheduling.timed`).
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Collection, Sequence
+from collections.abc import Callable, Collection, Sequence
 from functools import lru_cache
 from typing import Any
 
@@ -158,14 +163,24 @@ def _gap_moves(k: int, g: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return _cached_gap_moves(k, g) if k <= 64 else _build_gap_moves(k, g)
 
 
-def _best(m: np.ndarray, q: np.ndarray, g: int) -> np.ndarray | None:
-    """Descriptor of the best improving move at gap ``g``, or ``None``."""
+#: A test of a whole extended path (the rover, the route, the end): whether its schedule is feasible.
+Feasible = Callable[[np.ndarray], bool]
+
+
+def _best(m: np.ndarray, q: np.ndarray, g: int, feasible: Feasible | None) -> np.ndarray | None:
+    """Descriptor of the best improving (and, given ``feasible``, feasible) move at gap ``g``, or ``None``."""
     rows, cols, desc = _gap_moves(q.size - 2, g)
     if rows.shape[1] == 0:
         return None
     gains = _SIGNS @ m.ravel().take(q.take(rows) * m.shape[1] + q.take(cols))  # m[q[rows], q[cols]], 2x faster
-    a = int(gains.argmax())
-    return desc[:, a] if gains[a] > _TOL else None
+    if feasible is None:
+        a = int(gains.argmax())
+        return desc[:, a] if gains[a] > _TOL else None
+    better = np.flatnonzero(gains > _TOL)
+    for a in better[np.argsort(-gains[better], kind="stable")].tolist():
+        if feasible(_apply(q, desc[:, a])[0]):
+            return desc[:, a]
+    return None
 
 
 def _apply(q: np.ndarray, move: np.ndarray) -> tuple[np.ndarray, list[tuple[int, int]]]:
@@ -186,13 +201,17 @@ def _apply(q: np.ndarray, move: np.ndarray) -> tuple[np.ndarray, list[tuple[int,
     return np.concatenate((rest[:at], seg, rest[at:])), new
 
 
-def descend(m: np.ndarray, q: np.ndarray, dirty: list[tuple[int, int]] | None) -> np.ndarray:
+def descend(
+    m: np.ndarray, q: np.ndarray, dirty: list[tuple[int, int]] | None, feasible: Feasible | None = None
+) -> np.ndarray:
     """Apply improving moves until no dirty edge has one; return the new extended path.
 
     ``dirty`` lists edges (node pairs, either order) whose moves must be
     examined -- the path must have been a local optimum apart from them;
     ``None`` means every edge (a full search).  A pair that is no longer an
-    edge is skipped; each applied move's new edges join the list.
+    edge is skipped; each applied move's new edges join the list.  Given
+    ``feasible``, only moves to paths it accepts are taken (a feasible path
+    stays feasible).
     """
     if q.size < 4:
         return q
@@ -205,7 +224,7 @@ def descend(m: np.ndarray, q: np.ndarray, dirty: list[tuple[int, int]] | None) -
         pu, pv = pos[u], pos[v]
         if abs(pu - pv) != 1:
             continue
-        move = _best(m, q, int(min(pu, pv)))
+        move = _best(m, q, int(min(pu, pv)), feasible)
         if move is None:
             continue
         q, created = _apply(q, move)

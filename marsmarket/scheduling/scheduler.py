@@ -21,6 +21,15 @@ Two schedulers share this interface:
   local search examines only the edges the change made;
 * :class:`InsertionScheduler` only inserts and splices (deterministic
   cheapest insertion, a fast baseline).
+
+Under windows, a shift, an end point or a capacity (the atlas is
+:attr:`~marsmarket.scheduling.atlas.Atlas.constrained`) the prices are the
+change of the min-sum cost, the leg to the end point included, with
+constant-time feasibility checks (:mod:`marsmarket.feasible`: Savelsbergh's
+forward time slack): a task that fits nowhere costs ``inf`` (no bid), a
+removal always fits.  Re-optimisation keeps the route feasible
+(:mod:`marsmarket.scheduling.timed`).  Bundles, swaps and pair schedules are
+not priced under constraints yet: they cost ``inf``, so they never trade.
 """
 
 from __future__ import annotations
@@ -32,6 +41,7 @@ from typing import Literal, Protocol
 import numpy as np
 
 from marsmarket.errors import InputError
+from marsmarket.feasible import RoverTimes, timed_insertions, timed_removals, timed_schedule
 from marsmarket.insertion import cheapest_insertion
 from marsmarket.scheduling.atlas import Atlas
 from marsmarket.scheduling.bundles import best_bundle_insertion, bundle_insertion_costs, bundle_removal_saving
@@ -188,12 +198,39 @@ class _RouteScheduler:
     def route(self) -> tuple[int, ...]:
         return tuple(self._route)
 
+    @property
+    def timed(self) -> bool:
+        """Whether the rover plans with windows, a shift, an end point or a capacity (:mod:`marsmarket.feasible`)."""
+        return self.atlas.constrained
+
+    def times(self) -> RoverTimes:
+        """The rover and every task it knows, as the timed arithmetic takes them (valid until the next learn)."""
+        a = self.atlas
+        r = a.rover
+        s0, s1 = r.shift or (0.0, float("inf"))
+        return RoverTimes(
+            start=a.start,
+            dist=a.dist,
+            end=a.end,
+            durations=a.durations,
+            windows=a.windows,
+            demands=a.demands,
+            capable=a.capable,
+            speed=self._speed,
+            shift_start=float(s0),
+            shift_end=float(s1),
+            capacity=float("inf") if r.capacity is None else float(r.capacity),
+            returns=r.returns,
+        )
+
     def feasible(self, task: int) -> bool:
         return bool(self.atlas.capable[task])
 
     def cost(self) -> float:
         if not self._route:
             return 0.0
+        if self.timed:
+            return timed_schedule(self.times(), self._route).cost
         r = np.asarray(self._route, dtype=np.intp)
         a = self.atlas
         length = float(a.start[r[0]] + a.dist[r[:-1], r[1:]].sum())
@@ -212,6 +249,9 @@ class _RouteScheduler:
         return cached
 
     def _insertion(self, route: Sequence[int], tasks: Sequence[int] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if self.timed:
+            cost, pos, _ = timed_insertions(self.times(), route, tasks)
+            return cost, pos
         a = self.atlas
         return cheapest_insertion(a.start, a.dist, route, tasks, self._speed, a.durations)
 
@@ -242,6 +282,8 @@ class _RouteScheduler:
         pos = np.array([where[t] for t in tasks], dtype=np.intp)
         if not pos.size:
             return np.zeros(0)
+        if self.timed:
+            return np.asarray(timed_removals(self.times(), route)[pos], dtype=float)
         saving = (
             removal_deltas(a.start, a.dist, route)[pos] / self._speed + a.durations[np.asarray(tasks, dtype=np.intp)]
         )
@@ -273,7 +315,9 @@ class _RouteScheduler:
         if not self.atlas.capable[task]:
             raise ValueError(f"rover {self.name} cannot do task {task}")
         # insert exactly where add_costs priced it, then improve from that route
-        _, pos = self._insertions(np.array([task], dtype=np.intp))
+        cost, pos = self._insertions(np.array([task], dtype=np.intp))
+        if not cost[0] < np.inf:
+            raise ValueError(f"rover {self.name} cannot fit task {task} into its schedule")
         self._route.insert(int(pos[0]), task)
         self._held.add(task)
         self._blocked[task] = True
@@ -299,6 +343,8 @@ class _RouteScheduler:
 
     def bundle_costs(self, bundles: Sequence[tuple[int, ...]]) -> np.ndarray:
         out = np.full(len(bundles), np.inf)
+        if self.timed:  # not priced under constraints (module notes)
+            return out
         known = self._bundle_prices
         ok = [i for i, b in enumerate(bundles) if len(set(b)) == len(b) and not self._blocked[list(b)].any()]
         todo = [i for i in ok if tuple(bundles[i]) not in known]
@@ -353,6 +399,8 @@ class _RouteScheduler:
 
     def exchange_table(self, tasks: np.ndarray) -> np.ndarray:
         tasks = np.asarray(tasks, dtype=np.intp)
+        if self.timed:  # not priced under constraints (module notes)
+            return np.full((len(self._route), tasks.size), np.inf)
         a = self.atlas
         table = exchange_matrix(a.start, a.dist, self._route, tasks, self._speed, a.durations)
         table[:, self._blocked[tasks]] = np.inf  # incapable, or held
@@ -386,7 +434,7 @@ class _RouteScheduler:
             return 0.0
         r = np.asarray(order, dtype=np.intp)
         a = self.atlas
-        if not a.capable[r].all():
+        if not a.capable[r].all() or self.timed:  # a pair's schedule is not priced under constraints yet
             return float("inf")
         length = float(a.start[r[0]] + a.dist[r[:-1], r[1:]].sum())
         return length / self._speed + float(a.durations[r].sum())

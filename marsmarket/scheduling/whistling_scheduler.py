@@ -31,6 +31,7 @@ from marsmarket.scheduling.pricing import (
 )
 from marsmarket.scheduling.routes import descend
 from marsmarket.scheduling.scheduler import _RouteScheduler
+from marsmarket.scheduling.timed import timed_whistling
 from marsmarket.scheduling.whistling import WhistlingParams, whistling
 
 __all__ = ["WhistlingScheduler"]
@@ -81,6 +82,11 @@ class WhistlingScheduler(_RouteScheduler):
         self._bundle_polished: dict[tuple[int, ...], float] = {}
 
     def _reoptimise(self, changed: list[int]) -> None:
+        if self.timed:  # feasible sequences only (timed.py)
+            self._route = timed_whistling(
+                self.times(), self._route, self.params, self.rng, self._route, changed=changed
+            )
+            return
         if len(self._route) <= 2:
             if len(self._route) == 2:
                 # two tasks: the better of the two orders, exactly
@@ -163,7 +169,7 @@ class WhistlingScheduler(_RouteScheduler):
         return [route[i] for i in q[1:-1].tolist()]
 
     def add_costs(self, tasks: np.ndarray, best: int = 0) -> np.ndarray:
-        if not self._whistling or self._waited:  # a waiting partner: insertion prices with the wait
+        if not self._whistling or self._waited or self.timed:  # a waiting partner: insertion prices with the wait
             return super().add_costs(tasks, best)
         tasks = np.asarray(tasks, dtype=np.intp)
         start = self.atlas.start
@@ -208,13 +214,13 @@ class WhistlingScheduler(_RouteScheduler):
 
     def removal_savings(self, tasks: Sequence[int]) -> np.ndarray:
         splice = super().removal_savings(tasks)
-        if not self._whistling or self._waited:
+        if not self._whistling or self._waited or self.timed:
             return splice
         return np.array([self._whistling_saving((t,), float(s)) for t, s in zip(tasks, splice, strict=True)])
 
     def bundle_costs(self, bundles: Sequence[tuple[int, ...]]) -> np.ndarray:
         out = super().bundle_costs(bundles)
-        if not self._whistling:
+        if not self._whistling or self.timed:
             return out
         start, dist = self.atlas.start, self.atlas.dist
         base = self._length(self._route)
@@ -233,12 +239,12 @@ class WhistlingScheduler(_RouteScheduler):
 
     def bundle_saving(self, tasks: Sequence[int]) -> float:
         splice = super().bundle_saving(tasks)
-        return self._whistling_saving(tuple(tasks), splice) if self._whistling else splice
+        return self._whistling_saving(tuple(tasks), splice) if self._whistling and not self.timed else splice
 
     def _adopt(self, key: tuple[str, tuple[int, ...]]) -> bool:
         """Take the route a price was found on as the schedule (WHISTLING pricing); False if none (a
         task priced by insertion only is inserted there and re-optimised, as with insertion pricing)."""
-        new = self._priced.get(key) if self._whistling else None
+        new = self._priced.get(key) if self._whistling and not self.timed else None
         if new is None:
             return False
         searched = key[0] == "add" and len(key[1]) == 1 and key[1][0] in self._searched
