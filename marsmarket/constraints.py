@@ -220,25 +220,29 @@ def constraint_fields(problem: Problem) -> tuple[str, ...]:
     return tuple(out)
 
 
-def market_refusal(problem: Problem, file: str | None = None) -> InputError | None:
-    """The error for a problem the market cannot plan yet (constrained, or not Euclidean), else ``None``.
+def market_refusal(problem: Problem, file: str | None = None, constraints: bool = True) -> InputError | None:
+    """The error for a problem a market command cannot plan (constrained, or not Euclidean), else ``None``.
 
-    The market and the rover stack plan today's problem only (issue 27 adds
-    the constraints to the model, the solvers and the verifier; a later
-    issue to the market): the error names the first field they cannot honour.
+    The rover stack, the networked agents and the experiments plan today's
+    problem only; ``constraints=False`` (``marsmarket run``, whose in-process
+    market plans windows, shifts, end points and capacities:
+    :func:`marsmarket.market.constrained.constrained_refusal` names what it
+    cannot) checks the metric alone.  The error names the first field.
 
     Examples
     --------
     >>> from marsmarket.problem import Problem, Rover, Task
-    >>> print(market_refusal(Problem((Rover("r", 0, 0),), (Task("t", 1, 1, window=(0, 9)),)), "f.toml"))
-    f.toml: tasks[0].window: the market cannot honour this yet (plan it with `solve`, check a plan with `verify`)
-    >>> market_refusal(Problem((Rover("r", 0, 0),), ())) is None
+    >>> p = Problem((Rover("r", 0, 0),), (Task("t", 1, 1, window=(0, 9)),))
+    >>> print(market_refusal(p, "f.toml"))
+    f.toml: tasks[0].window: this command cannot honour it yet (plan it with `run` or `solve`, check a plan with `verify`)
+    >>> market_refusal(p, constraints=False) is None
     True
     """
-    fields = constraint_fields(problem)
+    fields = constraint_fields(problem) if constraints else ()
     if problem.metric != "euclidean":
         fields += ("metric",)
     if not fields:
         return None
-    why = "the market cannot honour this yet (plan it with `solve`, check a plan with `verify`)"
+    how = "`run` or `solve`" if fields[0] != "metric" else "`solve`"
+    why = f"this command cannot honour it yet (plan it with {how}, check a plan with `verify`)"
     return InputError(why, field=fields[0], file=file)

@@ -10,6 +10,9 @@ fault:
 * ownership: every task is held by exactly one trader or is the task of
   exactly one pending award (:mod:`marsmarket.verify.state`); rovers hold only tasks
   they can do; the ledger differs by exactly the pending prices;
+* schedules: under windows, shifts, end points or capacities every rover's
+  schedule is feasible (:func:`marsmarket.timing.route_violations`), and
+  bids are feasible insertions (:func:`marsmarket.feasible.feasible_insertions`);
 * bids: every bid answers a call the bidder received, names only tasks it can
   do, and prices each at its cheapest-insertion cost at that moment plus
   epsilon (with WHISTLING pricing, ``MarketConfig.pricing = "whistling"``:
@@ -25,7 +28,9 @@ fault:
   lowers the traders' own estimate of total cost (reserve - quoted cost) by
   more than epsilon;
 * at the end: with nothing pending the ledger balances, a quiescent run has
-  sold every offerable task and its plan is valid.
+  sold every offerable task and its plan is valid (under constraints: every
+  task the OpTrader kept fits into no rover's final schedule, and the plan is
+  valid but for those tasks).
 
 With overlapping auctions (``sync="async"``) a seller's awards are answered
 before its own next auction closes (others' auctions overlap), and the
@@ -52,6 +57,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from marsmarket.bus.sim import Envelope
+from marsmarket.feasible import feasible_insertions
 from marsmarket.market.messages import Award, Bid, CallForBids
 from marsmarket.market.protocol import AuctionRecord
 from marsmarket.market.result import MarketMonitor, MarketResult
@@ -71,6 +77,7 @@ from marsmarket.verify.state import (
     ownership_violations,
     pending_awards,
     route_of,
+    schedule_violations,
 )  # fmt: skip
 from marsmarket.verify.swap_checks import swap_bid_violations, swap_take_violations
 from marsmarket.verify.violations import InvariantViolation, Violation
@@ -88,7 +95,8 @@ def _tol(x: float) -> float:
 
 
 def insertion_costs(problem: Problem, rover: int, route: tuple[int, ...], tasks: np.ndarray) -> np.ndarray:
-    """Cheapest-insertion cost (s) of each task into ``route``; ``inf`` if held or incapable.
+    """Cheapest-insertion cost (s) of each task into ``route``; ``inf`` if held or incapable (or, under
+    constraints, if it fits nowhere: the cheapest feasible insertion).
 
     Examples
     --------
@@ -98,6 +106,10 @@ def insertion_costs(problem: Problem, rover: int, route: tuple[int, ...], tasks:
     [inf, 1.0]
     """
     tasks = np.asarray(tasks, dtype=np.intp)
+    if problem.constrained:
+        out = feasible_insertions(problem, rover, route, tasks, "minsum")[0]
+        out[np.isin(tasks, route)] = np.inf
+        return out
     v = float(problem.speeds[rover])
     s, d = problem.start_dist[rover], problem.dist
     if not route:
@@ -191,6 +203,17 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
         travel0 = sum(p.route_travel(p.rover_index[n], list(r)) for n, r in self._routes.items())
         self.bound = quiescence_bound(p, session.mode, session.config.epsilon, list(self._op_start), travel0)
 
+    def _unfittable(self, session: MarketSession, tasks: tuple[str, ...]) -> list[str]:
+        """Those of ``tasks`` that fit into no rover's schedule now (feasible insertion, from the Problem)."""
+        p = session.problem
+        idx = np.array([p.task_index[t] for t in tasks], dtype=np.intp)
+        fits = np.zeros(idx.size, dtype=bool)
+        for trader in session.robots:
+            if trader.alive and idx.size:
+                k = p.rover_index[trader.name]
+                fits |= feasible_insertions(p, k, route_of(session, trader), idx, "minsum")[0] < math.inf
+        return [t for t, f in zip(tasks, fits.tolist(), strict=True) if not f]
+
     def _travel(self, session: MarketSession, name: str, route: tuple[int, ...]) -> float:
         return session.problem.route_travel(session.problem.rover_index[name], list(route))
 
@@ -199,6 +222,7 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
         self._extend(ownership_violations(session))
         self._extend(ledger_violations(session))
         self._extend(capability_violations(session))
+        self._extend(schedule_violations(session))
 
     def _trade_part(self, session: MarketSession, award: Award, delta: float) -> None:
         """One trader's real travel change for a trade; a swap has three (seller, buyer, seller again)."""
@@ -416,11 +440,13 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
         if not in_flight and not (session.ledger.balanced() and result.ledger_balanced):
             self._report("ledger", "nothing is in flight but the ledger does not balance")
         offerable = session.op.offerable()
-        if result.quiescent and offerable:
-            self._report("quiescence", f"quiescent while the OpTrader still holds {len(offerable)} offerable tasks")
+        kept = set(self._unfittable(session, offerable)) if p.constrained else set()
+        if result.quiescent and len(kept) < len(offerable):
+            left = len(offerable) - len(kept)
+            self._report("quiescence", f"quiescent while the OpTrader still holds {left} offerable tasks a rover fits")
         if result.quiescent and not pending:
             for v in check_plan(p, result.plan):
-                if v.kind != "unassignable":
+                if v.kind != "unassignable" and not (v.task in kept and v.kind in ("missing_task", "infeasible")):
                     self._report("plan", f"final plan: {v.message}", v.task, v.rover)
         if self.disturbed or self.bound is None:
             return
@@ -433,7 +459,7 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
                 f"{session.turns} turns and {result.awards} awards exceed the fault-free bound "
                 f"({b.turns:g} turns, {b.awards:g} awards)",
             )
-        everyone = bool(p.capable.all())
+        everyone = bool(p.capable.all()) and not p.constrained
         if result.quiescent and not session.mode.robots_auction and everyone and session.mapa <= p.n_rovers:
             expect = math.ceil(b.op_awards / session.mapa)
             if session.auctions != expect:

@@ -1,4 +1,4 @@
-"""Pure checks of a market session's state: ownership, ledger, capability.
+"""Pure checks of a market session's state: ownership, ledger, capability, feasible schedules.
 
 Each function takes a :class:`~marsmarket.market.MarketSession` and returns
 the violations of one rule; they hold at every instant of the protocol (after
@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 from marsmarket.market.messages import Award
 from marsmarket.market.robotrader import RoboTrader
 from marsmarket.market.turns import OPTRADER
+from marsmarket.timing import route_violations
 from marsmarket.verify.violations import Violation
 
 if TYPE_CHECKING:
@@ -25,6 +26,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "capability_violations", "ledger_violations", "ownership", "ownership_violations", "pending_awards", "route_of",
+    "schedule_violations",
 ]  # fmt: skip
 
 
@@ -123,4 +125,27 @@ def capability_violations(session: MarketSession) -> list[Violation]:
                 out.append(Violation("capability", f"rover {name!r} holds task {t!r} it cannot do", task=t, rover=name))
     if session.traders[OPTRADER].seen_awards:
         out.append(Violation("capability", "the OpTrader took an award (it never buys)", rover=OPTRADER))
+    return out
+
+
+def schedule_violations(session: MarketSession) -> list[Violation]:
+    """A rover's schedule that misses a window, overruns its shift or exceeds its capacity
+    (:func:`marsmarket.timing.route_violations`, judged on the session's problem).
+
+    Examples
+    --------
+    >>> from marsmarket.market import MarketSession
+    >>> from marsmarket.problem import Problem, Rover, Task
+    >>> p = Problem((Rover("r", 0, 0),), (Task("a", 3, 4, window=(0, 1)),))
+    >>> schedule_violations(MarketSession(p, "otnorm", initial={"r": ["a"]}))[0].message
+    "task 'a' starts at 5 s, after its window closes at 1 s"
+    """
+    p = session.problem
+    if not p.constrained:
+        return []
+    out = []
+    for trader in session.robots:
+        k = p.rover_index[trader.name]
+        for why in route_violations(p, k, route_of(session, trader)):
+            out.append(Violation("schedule", why, rover=trader.name))
     return out

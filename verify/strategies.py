@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 from hypothesis import strategies as st
@@ -34,6 +35,7 @@ __all__ = [
     "INSTRUMENTS",
     "MUTATIONS",
     "broken_scenarios",
+    "constrained_problems",
     "faults",
     "market_configs",
     "plans",
@@ -111,6 +113,40 @@ def problems(
             t = Task(t.id, t.x, t.y, t.duration, None)
         tasks.append(t)
     return Problem(rovers, tuple(tasks), name="drawn")
+
+
+@st.composite
+def constrained_problems(draw: st.DrawFn, max_tasks: int = 7, max_rovers: int = 3) -> Problem:
+    """Random problems under windows, shifts, end points and capacities (what the market plans: no joint tasks).
+
+    Windows are tight (a few seconds) or wide (most of the horizon), shifts may
+    end early (before a rover could do everything), capacities may bind
+    (fewer tubes than tasks), and each rover's end is open, its start or a
+    lander; some tasks may then fit no rover at all.
+    """
+    base = draw(problems(max_tasks=max_tasks, max_rovers=max_rovers, joint=False))
+    horizon = draw(st.sampled_from([50.0, 200.0, 1000.0]))
+    tight = draw(st.booleans())
+    width = st.floats(0.0, 10.0) if tight else st.floats(horizon / 2, horizon)
+    tasks = []
+    for t in base.tasks:
+        window = None
+        if draw(st.booleans()):
+            w = draw(width)
+            start = draw(st.floats(0.0, max(0.0, horizon - w)))
+            window = (start, start + w)
+        tasks.append(replace(t, window=window, demand=float(draw(st.integers(0, 2)))))
+    ends = st.sampled_from(["open", "return", (50.0, 50.0)])
+    rovers = tuple(
+        replace(
+            r,
+            shift=draw((st.none() if k else st.nothing()) | st.floats(horizon / 4, horizon).map(lambda e: (0.0, e))),
+            end=draw(ends),
+            capacity=draw(st.none() | st.integers(0, 4).map(float)),
+        )
+        for k, r in enumerate(base.rovers)
+    )  # the first rover always has a shift: every draw is constrained
+    return Problem(rovers, tuple(tasks), name="drawn-constrained")
 
 
 @st.composite

@@ -234,8 +234,9 @@ def check_size(command: str, tasks: int, rovers: int, where: str = "scenario") -
             raise InputError(f"{count} {what} is more than `{command}` supports ({limit} {what})", field=where)
 
 
-#: Commands that plan with the market or run the rover stack: they refuse a constrained
-#: scenario (windows, shifts, ends, capacities, another objective or metric) until a later issue.
+#: Commands that plan with the market or run the rover stack: they refuse another metric, and all but
+#: ``run`` a constrained scenario (windows, shifts, ends, capacities, another objective); ``run`` refuses
+#: the options its market cannot honour under constraints (:mod:`marsmarket.market.constrained`).
 MARKET_COMMANDS = frozenset({"run", "execute", "keys", "rover", "optrader", "table1", "compare"})
 
 
@@ -262,7 +263,7 @@ def load_problem(args: argparse.Namespace, command: str) -> Problem:
         problem = problem if metric is None else replace(problem, metric=metric)
     else:
         problem = load_scenario(source, max_tasks=max_tasks, max_rovers=max_rovers, metric=metric)
-    refusal = market_refusal(problem, source or "mars") if command in MARKET_COMMANDS else None
+    refusal = market_refusal(problem, source or "mars", command != "run") if command in MARKET_COMMANDS else None
     if refusal is not None:
         raise refusal
     return problem

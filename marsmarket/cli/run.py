@@ -106,6 +106,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         except InputError as exc:
             raise InputError(f"a VRPLIB solution cannot be written: {exc}", field="--out", file=args.out) from None
     faults = Faults(loss=args.loss, duplicate=args.duplicate, delay=args.delay, reorder=args.reorder, seed=args.seed)
+    if mission is None:
+        from marsmarket.market.constrained import constrained_refusal
+
+        refusal = constrained_refusal(problem, args.mode, config, faults, file=args.scenario or "mars")
+        if refusal is not None:
+            raise refusal
     monitor = None
     caught: tuple[type[Exception], ...] = ()  # run imports verify only for --verify
     if args.verify:
@@ -141,7 +147,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     elif args.out:
         from marsmarket.plan_files import save_plan
 
-        save_plan(result.plan, args.out, {"scenario": problem.name, "mode": result.mode, "mapa": result.mapa})
+        meta: dict[str, Any] = {"scenario": problem.name, "mode": result.mode, "mapa": result.mapa}
+        if result.unallocated_reasons:  # an extra key: checks ignore it (verify names each as a missing task)
+            meta["unallocated"] = result.unallocated_reasons
+        save_plan(result.plan, args.out, meta)
         written.append(args.out)
     out = result.to_json()
     out["whistling"] = whistling_json(args)
