@@ -233,8 +233,8 @@ def market_refusal(problem: Problem, file: str | None = None, constraints: bool 
     --------
     >>> from marsmarket.problem import Problem, Rover, Task
     >>> p = Problem((Rover("r", 0, 0),), (Task("t", 1, 1, window=(0, 9)),))
-    >>> print(market_refusal(p, "f.toml"))
-    f.toml: tasks[0].window: this command cannot honour it yet (plan it with `run` or `solve`, check a plan with `verify`)
+    >>> print(market_refusal(p, "f.toml"))  # doctest: +ELLIPSIS
+    f.toml: tasks[0].window: this command cannot honour it yet (plan it with `run` or `solve`, check a plan ...)
     >>> market_refusal(p, constraints=False) is None
     True
     """

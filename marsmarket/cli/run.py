@@ -93,7 +93,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = market_config(args)
     check_applies(args, config)
     _check_delay(args, config.latency)
-    problem, mission = execute.mission_setup(args, load_problem(args, "execute" if args.execute else "run"))
+    problem, mission = execute.mission_setup(
+        args, load_problem(args, "execute" if args.execute else "run", constraints=not args.execute)
+    )
     if mission is not None:
         from marsmarket.cli.common import check_size
 

@@ -13,7 +13,8 @@ from marsmarket.io import load_scenario
 from marsmarket.scenarios import SOL, constrain, mars
 
 DAY = ["--rocks", "6", "--rovers", "2", "--windows", "3600", "--shift", str(SOL), "--return", "--capacity", "4"]
-REFUSAL = "the market cannot honour this yet (plan it with `solve`, check a plan with `verify`)"
+REFUSAL = "this command cannot honour it yet (plan it with `run` or `solve`, check a plan with `verify`)"
+METRIC = "this command cannot honour it yet (plan it with `solve`, check a plan with `verify`)"
 
 
 def _day(tmp_path: Path, capsys: pytest.CaptureFixture[str], name: str = "day.toml") -> Path:
@@ -40,7 +41,6 @@ def test_scenario_mars_writes_a_rover_day_deterministically(tmp_path: Path, caps
 @pytest.mark.parametrize(
     "argv",
     [
-        ["run", "{f}"],
         ["run", "{f}", "--execute"],
         ["compare", "{f}"],
         ["fleet", "{f}"],
@@ -50,8 +50,8 @@ def test_scenario_mars_writes_a_rover_day_deterministically(tmp_path: Path, caps
 def test_market_commands_refuse_a_constrained_scenario(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str]
 ) -> None:
-    """run, run --execute, compare, fleet and keys exit 2 on a constrained scenario with one line naming the
-    file and the field the market cannot honour yet, and write nothing."""
+    """run --execute, compare, fleet and keys exit 2 on a constrained scenario with one line naming the
+    file and the field they cannot honour yet, and write nothing (`run` plans it: test_constrained_run.py)."""
     f = _day(tmp_path, capsys)
     assert main([a.format(f=f, d=tmp_path) for a in argv]) == 2
     err = capsys.readouterr().err
@@ -65,10 +65,10 @@ def test_sweep_and_the_dimacs_metric_are_refused_too(tmp_path: Path, capsys: pyt
     spec = tmp_path / "sweep.toml"
     spec.write_text('scenarios = [{file = "day.toml"}]\nmodes = ["otnorm"]\nmapa = [1]\n')
     assert main(["sweep", str(spec), "-o", str(tmp_path / "rows.csv")]) == 2
-    assert "day.toml: tasks[0].window: the market cannot honour" in capsys.readouterr().err
+    assert "day.toml: tasks[0].window: this command cannot honour" in capsys.readouterr().err
     assert not (tmp_path / "rows.csv").exists()
     assert main(["run", "--rocks", "5", "--rovers", "2", "--metric", "dimacs"]) == 2
-    assert capsys.readouterr().err == f"marsmarket: error: mars: metric: {REFUSAL}\n"
+    assert capsys.readouterr().err == f"marsmarket: error: mars: metric: {METRIC}\n"
 
 
 BASE = """

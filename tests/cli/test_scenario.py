@@ -15,8 +15,8 @@ DATA = Path(__file__).resolve().parents[1] / "data"
 
 def test_scenario_from_tsplib_and_vrplib(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """`scenario tsplib FILE --rovers M` writes a runnable scenario; `scenario vrplib FILE -o X.vrp` writes VRPLIB,
-    a CVRP whose vehicles return and carry a capacity, which `run` refuses (the market cannot honour it yet) and
-    `verify` checks."""
+    a CVRP whose vehicles return and carry a capacity, which `run` plans (every route within its capacity, the
+    written solution accepted by `verify`) and `verify` checks."""
     out = tmp_path / "e.toml"
     assert main(["scenario", "tsplib", str(DATA / "tsplib" / "eil51.tsp"), "--rovers", "3", "-o", str(out)]) == 0
     assert main(["run", str(out), "--json"]) == 0
@@ -24,11 +24,10 @@ def test_scenario_from_tsplib_and_vrplib(tmp_path: Path, capsys: pytest.CaptureF
     vrp, sol = tmp_path / "d.vrp", tmp_path / "d.sol"
     assert main(["scenario", "vrplib", str(DATA / "vrplib" / "depot3.vrp"), "-o", str(vrp)]) == 0
     capsys.readouterr()
-    assert main(["run", str(vrp), "-o", str(sol)]) == 2 and not sol.exists()
-    assert capsys.readouterr().err.strip() == (
-        f"marsmarket: error: {vrp}: tasks[0].demand: the market cannot honour this yet "
-        "(plan it with `solve`, check a plan with `verify`)"
-    )
+    assert main(["run", str(vrp), "-o", str(sol)]) == 0 and sol.exists()
+    capsys.readouterr()
+    assert main(["verify", str(sol), "--scenario", str(vrp)]) == 0
+    capsys.readouterr()
     sol.write_text("Route #1: 3 4 5\nRoute #2: 6 7\n")  # 0-based: the depots are 0-2, the tasks 3-7
     assert main(["verify", str(sol), "--scenario", str(vrp), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["schedule"]["r1"]["load"] == 9.0

@@ -142,6 +142,30 @@ def test_planted_rover_holding_a_task_it_cannot_do_is_a_capability_violation() -
     assert (v.kind, v.rover, v.task) == ("capability", "r2", p.tasks[0].id)
 
 
+@planted("schedule")
+def test_planted_buyer_appending_a_task_where_it_misses_its_window_is_a_schedule_violation(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A buyer that accepts an award and appends the task to its route instead of where the feasible insertion
+    priced it (before b: appended, a starts after its window closes) holds an infeasible schedule: the
+    schedule check, first of all, names the window."""
+    p = Problem((Rover("r", 0, 0),), (Task("b", 0, 2), Task("a", 3, 0, window=(0, 3.5))))
+
+    def appends(self: contracts.SingleTask, trader: RoboTrader, award: Award, js: list[int]) -> bool:
+        s = trader.scheduler
+        s._route.append(js[0])  # type: ignore[attr-defined]  # (add inserts where it fits)
+        s._held.add(js[0])  # type: ignore[attr-defined]
+        s._blocked[js[0]] = True  # type: ignore[attr-defined]
+        s._changed()  # type: ignore[attr-defined]
+        return True
+
+    monkeypatch.setattr(contracts.SingleTask, "take", appends)
+    v = _first(p, "nrta")
+    assert (
+        (v.kind, v.rover) == ("schedule", "r") and "task 'a' starts at" in v.message and "closes at 3.5 s" in v.message
+    )
+
+
 # ------------------------------------------------------------ bids
 @planted("bid")
 def test_planted_bid_in_an_auction_it_was_not_called_to_is_a_bid_violation(monkeypatch: pytest.MonkeyPatch) -> None:
