@@ -136,9 +136,13 @@ def schedule_violations(session: MarketSession) -> list[Violation]:
     --------
     >>> from marsmarket.market import MarketSession
     >>> from marsmarket.problem import Problem, Rover, Task
-    >>> p = Problem((Rover("r", 0, 0),), (Task("a", 3, 4, window=(0, 1)),))
-    >>> schedule_violations(MarketSession(p, "otnorm", initial={"r": ["a"]}))[0].message
-    "task 'a' starts at 5 s, after its window closes at 1 s"
+    >>> p = Problem((Rover("r", 0, 0),), (Task("a", 3, 4, 5.0, window=(0, 6)),))
+    >>> s = MarketSession(p, "otnorm", initial={"r": ["a"]})
+    >>> schedule_violations(s)
+    []
+    >>> s.robots[0].scheduler._route.append(0)  # planted: a twice, the second start after the close
+    >>> schedule_violations(s)[0].message
+    "task 'a' starts at 10 s, after its window closes at 6 s"
     """
     p = session.problem
     if not p.constrained:

@@ -249,7 +249,12 @@ class MarketSession:
                     raise InputError(f"rover {rover!r} cannot do task {t!r}", field=f"initial.{rover}")
                 seen.add(t)
                 trader.atlas.learn([self._own(self.problem.tasks[index[t]])])  # its configuration's holdings
-                trader.scheduler.add(trader.atlas.index[t])
+                try:
+                    trader.scheduler.add(trader.atlas.index[t])
+                except ValueError:  # under windows, a shift or a capacity
+                    raise InputError(
+                        f"task {t!r} fits nowhere into rover {rover!r}'s schedule", field=f"initial.{rover}"
+                    ) from None
         self.op.release(seen)
 
     # ------------------------------------------------------------ observation

@@ -182,9 +182,10 @@ def timed_whistling(
     >>> rt = RoverTimes.of(p, 0)
     >>> timed_whistling(rt, [0, 1, 2], WhistlingParams(iterations=8), np.random.default_rng(0), [1, 0, 2])
     [0, 1, 2]
-    >>> p = Problem((Rover("r", 0, 0),), (Task("a", 1, 0, window=(9, 9)), Task("b", 2, 0)))
+    >>> p = Problem((Rover("r", 0, 0),), (Task("a", 1, 0, window=(5, 5)), Task("b", 2, 0, window=(0, 2))))
     >>> timed_whistling(RoverTimes.of(p, 0), [0, 1], WhistlingParams(), np.random.default_rng(0), [1, 0])
     [1, 0]
+    >>> # (a first is shorter, 2 m against 3, but then b starts at 6, after its window closes at 2)
     """
     k = len(tasks)
     if k <= 1:
