@@ -23,7 +23,8 @@ from marsmarket.bus.sim import Faults
 from marsmarket.experiments.table1 import format_table1, run_table1
 from marsmarket.gap import relative_gap
 from marsmarket.market import MODES, MarketConfig, Mode, run_market
-from marsmarket.scenarios import mars
+from marsmarket.problem import Problem
+from marsmarket.scenarios import constrain, mars
 
 
 def _auction_counts(seeds: int) -> None:
@@ -183,6 +184,51 @@ def _sync(trials: int, fault_runs: int) -> None:
     print(f"  async, 30% loss + 30% duplication + reordering: every task once at quiescence in {ok}/{fault_runs} runs")
 
 
+def _day(seed: int, rocks: int, rovers: int, windows: float, shift: float) -> Problem:
+    return constrain(mars(seed, rocks=rocks, rovers=rovers), seed, windows=windows, shift=shift, returns=True)
+
+
+def _constrained(seeds: int, limit: float, windows: float, shift: float) -> None:
+    """The constrained market (minsum) against the exact solver on rover days, and its speed at 200 x 10."""
+    from marsmarket.solvers import solve_exact
+    from marsmarket.timing import route_violations
+
+    print(f"== Constrained Mars days (windows {windows:g} s, shift {shift:g} s, return): market vs exact")
+    print(f"   exact: HiGHS, {limit:g} s limit; gap = (market - bound) / bound, and to the exact plan's cost")
+    for rocks, rovers in ((30, 4), (50, 6)):
+        print(f"  {rocks} x {rovers}")
+        print("  | seed | MAPA | allocated | market | exact plan | bound | status | gap to bound | to plan | CPU s |")
+        print("  |---|---|---|---|---|---|---|---|---|---|")
+        for s in range(seeds):
+            p = _day(s, rocks, rovers, windows, shift)
+            ex = solve_exact(p, time_limit=limit)
+            for mapa in (1, 3):
+                t0 = time.process_time()
+                r = run_market(p, "otnorm", mapa, seed=s)
+                cpu = time.process_time() - t0
+                routes = r.plan.to_indices(p)
+                assert all(not route_violations(p, k, q) for k, q in enumerate(routes)), "infeasible route"
+                full = r.allocated == p.n_tasks
+                to_bound = relative_gap(r.cost(), ex.bound) if full and ex.bound else None
+                to_plan = relative_gap(r.cost(), ex.objective) if full and ex.objective else None
+                print(
+                    f"  | {s} | {mapa} | {r.allocated}/{p.n_tasks} | {r.cost():.1f} | "
+                    f"{'-' if ex.objective is None else f'{ex.objective:.1f}'} | "
+                    f"{'-' if ex.bound is None else f'{ex.bound:.1f}'} | {ex.status} | "
+                    f"{'-' if to_bound is None else f'{100 * to_bound:.2f}%'} | "
+                    f"{'-' if to_plan is None else f'{100 * to_plan:.2f}%'} | {cpu:.2f} |",
+                    flush=True,
+                )
+    print("== Speed at 200 x 10 (OTnorm MAPA 1, CPU s, 3 runs each)")
+    for label, p in (("unconstrained", mars(0, rocks=200, rovers=10)), ("constrained", _day(0, 200, 10, 300, 600))):
+        cpu = []
+        for _ in range(3):
+            t0 = time.process_time()
+            r = run_market(p, "otnorm", 1, seed=0)
+            cpu.append(time.process_time() - t0)
+        print(f"  {label}: median {statistics.median(cpu):.2f} s, {r.auctions} auctions, {r.allocated} allocated")
+
+
 def main() -> None:
     """Parse options and run the selected measurements."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -194,7 +240,14 @@ def main() -> None:
     ap.add_argument("--routing-seconds", type=float, default=30.0)
     ap.add_argument("--skip-quality", action="store_true")
     ap.add_argument("--pricing", choices=["insertion", "whistling"], default="insertion", help="Table 1 and quality")
+    ap.add_argument("--constrained", action="store_true", help="the constrained section only (issue 28)")
+    ap.add_argument("--exact-limit", type=float, default=30.0, help="seconds of each exact solve (--constrained)")
+    ap.add_argument("--windows", type=float, default=150.0, help="window length, s (--constrained)")
+    ap.add_argument("--shift", type=float, default=450.0, help="shift end, s (--constrained)")
     args = ap.parse_args()
+    if args.constrained:
+        _constrained(args.quality_seeds, args.exact_limit, args.windows, args.shift)
+        return
     config = MarketConfig(pricing=args.pricing)
     _auction_counts(5)
     _speed(10)

@@ -142,6 +142,30 @@ def rc208(mip_limit: float, peer_limits: tuple[float, ...]) -> None:
     )
 
 
+def market_rc208() -> None:
+    """RC208: the market's travel (DIMACS) and allocation; it plans on unrounded distances (a plan feasible there
+    is feasible under DIMACS, whose legs are never longer), judged under DIMACS."""
+    from marsmarket.market import run_market
+    from marsmarket.timing import route_violations
+
+    judge = instances()["RC208"]
+    plan_on = load_vrplib(DATA / "RC208.vrp", metric="euclidean")
+    print("\nRC208, the market (OTnorm, planned on unrounded distances, travel under DIMACS; optimum 776.1)")
+    print("| MAPA | allocated | travel | gap to 776.1 | feasible (DIMACS) | CPU s |")
+    print("|---|---|---|---|---|---|")
+    for mapa in (1, 3):
+        t0 = time.process_time()
+        res = run_market(plan_on, "otnorm", mapa, seed=0)
+        cpu = time.process_time() - t0
+        routes = res.plan.to_indices(judge)
+        travel = sum(judge.route_distance(k, r) for k, r in enumerate(routes))
+        ok = all(not route_violations(judge, k, r) for k, r in enumerate(routes))
+        gap = relative_gap(travel, PUBLISHED["RC208"])
+        print(
+            f"| {mapa} | {res.allocated}/{judge.n_tasks} | {travel:.1f} | {100 * (gap or 0):.2f}% | {ok} | {cpu:.1f} |"
+        )
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print Markdown tables."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -150,7 +174,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mip-limit", type=float, default=300.0, help="seconds of the MIP on RC208")
     ap.add_argument("--objective", choices=("minsum", "makespan"), default="minsum", help="of the 25-customer proofs")
     ap.add_argument("--only", nargs="+", choices=SMALL, help="these 25-customer instances only")
+    ap.add_argument("--market", action="store_true", help="the market on RC208 only")
     args = ap.parse_args(argv)
+    if args.market:
+        market_rc208()
+        return 0
     proofs(small(tuple(args.only or SMALL)), 60.0 if args.quick else args.proof_limit, args.objective)
     if not args.quick:
         rc208(args.mip_limit, (10.0, 60.0))

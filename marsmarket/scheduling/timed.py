@@ -63,6 +63,8 @@ class _Local:
         self.back = m[:k, k + 1] / rt.speed
         self.s0 = float(rt.shift_start)
         self.s1 = float(_widened(np.array(rt.shift_end)))
+        # the latest start of each task that keeps its window and (done there, driving home) the shift end
+        self.latest = np.minimum(self.closes, self.s1 - self.durs - self.back)
         self._lists = (self.legs.tolist(), self.opens.tolist(), self.closes.tolist(), self.durs.tolist())
         self._back = self.back.tolist()
 
@@ -85,9 +87,13 @@ class _Local:
         out: np.ndarray = m[k, routes[:, 0]] + m[routes[:, :-1], routes[:, 1:]].sum(axis=1) + m[routes[:, -1], k + 1]
         return out
 
-    def draw(self, samples: int, params: WhistlingParams, rng: np.random.Generator | None) -> np.ndarray:
-        """``samples`` feasible constructions side by side (``rng`` None: the greedy one); rows of -1 failed."""
+    def draw(
+        self, samples: int, params: WhistlingParams, rng: np.random.Generator | None, greedy: bool = False
+    ) -> np.ndarray:
+        """``samples`` feasible constructions side by side (``rng`` None: greedy ones), after the greedy one
+        if ``greedy`` (row 0: one batch instead of two); rows of -1 failed."""
         k = self.k
+        samples += int(greedy)
         routes = np.full((samples, k), -1, dtype=np.intp)
         if samples == 0:
             return routes
@@ -98,8 +104,7 @@ class _Local:
         live = np.ones(samples, dtype=bool)
         for step in range(k):
             start = np.maximum(t[:, None] + self.legs[cur], self.opens)
-            finish = start + self.durs
-            ok = alive & (start <= self.closes) & (finish + self.back <= self.s1)
+            ok = alive & (start <= self.latest)
             gap = np.where(ok, start - t[:, None], np.inf)
             nearest = gap.argmin(axis=1)  # the greedy choice (the first on ties)
             live &= ok.any(axis=1)
@@ -115,9 +120,11 @@ class _Local:
                 wins[:, 0] = force[:, 0] > 0.0
                 drawn = k - 1 - np.argmax(wins[:, ::-1], axis=1)
                 choice = np.where(wins.any(axis=1), drawn, nearest)  # all forces underflowed: the nearest
+                if greedy:
+                    choice[0] = nearest[0]
             routes[:, step] = choice
             alive[rows, choice] = False
-            t = finish[rows, choice]
+            t = start[rows, choice] + self.durs[choice]
             cur = choice
         routes[~live] = -1
         return routes
@@ -126,12 +133,12 @@ class _Local:
 def _constructions(local: _Local, params: WhistlingParams, rng: np.random.Generator) -> np.ndarray:
     """The greedy construction and the VBSS ones the stopping rule lets through (feasible rows only)."""
     k = local.k
-    greedy = local.draw(1, params, None)
     rule = params.stop
     budget = params.samples(k) if rule is None else rule.budget
     if rule is None or isinstance(rule, MaxSamples):
-        kept = [greedy, local.draw(int(budget or 0), params, rng)]
+        kept = [local.draw(int(budget or 0), params, rng, greedy=True)]
     else:
+        greedy = local.draw(1, params, None)
         kept = [greedy]
         ok = greedy[:, 0] >= 0
         best = float(local.length(greedy)[0]) if ok[0] else np.inf
