@@ -136,7 +136,8 @@ def constrained_problems(draw: st.DrawFn, max_tasks: int = 7, max_rovers: int = 
             start = draw(st.floats(0.0, max(0.0, horizon - w)))
             window = (start, start + w)
         tasks.append(replace(t, window=window, demand=float(draw(st.integers(0, 2)))))
-    ends = st.sampled_from(["open", "return", (50.0, 50.0)])
+    lander: tuple[float, float] = (50.0, 50.0)
+    ends: st.SearchStrategy[str | tuple[float, float]] = st.sampled_from(["open", "return", lander])
     rovers = tuple(
         replace(
             r,
