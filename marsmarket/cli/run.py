@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from marsmarket.cli import execute
 from marsmarket.cli.common import (
@@ -20,6 +20,12 @@ from marsmarket.cli.common import (
     whistling_json,
 )
 from marsmarket.errors import InputError
+
+if TYPE_CHECKING:
+    from marsmarket.bus.sim import Faults
+    from marsmarket.market.modes import MarketConfig
+    from marsmarket.market.result import MarketResult
+    from marsmarket.problem import Problem
 
 __all__ = ["cmd_run", "describe_faults", "register"]
 
@@ -76,6 +82,24 @@ def describe_faults(args: argparse.Namespace) -> list[str]:
     return out
 
 
+def _refuse_constrained(args: argparse.Namespace, problem: Problem, config: MarketConfig, faults: Faults) -> None:
+    """What the market cannot keep feasible on a constrained scenario: one line, exit 2."""
+    from marsmarket.market.constrained import constrained_refusal
+
+    refusal = constrained_refusal(problem, args.mode, config, faults, file=args.scenario or "mars")
+    if refusal is not None:
+        raise refusal
+
+
+def _plan_keys(result: MarketResult) -> dict[str, Any]:
+    """The plan file's extra keys; ``unallocated`` (task -> reason) when the OpTrader kept tasks (checks
+    ignore it: ``verify`` names each as a missing task)."""
+    meta: dict[str, Any] = {"scenario": result.problem.name, "mode": result.mode, "mapa": result.mapa}
+    if result.unallocated_reasons:
+        meta["unallocated"] = result.unallocated_reasons
+    return meta
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """``marsmarket run``: the market to quiescence on one scenario (and, with --execute, the mission)."""
     from marsmarket.bus.sim import Faults
@@ -109,11 +133,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise InputError(f"a VRPLIB solution cannot be written: {exc}", field="--out", file=args.out) from None
     faults = Faults(loss=args.loss, duplicate=args.duplicate, delay=args.delay, reorder=args.reorder, seed=args.seed)
     if mission is None:
-        from marsmarket.market.constrained import constrained_refusal
-
-        refusal = constrained_refusal(problem, args.mode, config, faults, file=args.scenario or "mars")
-        if refusal is not None:
-            raise refusal
+        _refuse_constrained(args, problem, config, faults)
     monitor = None
     caught: tuple[type[Exception], ...] = ()  # run imports verify only for --verify
     if args.verify:
@@ -149,10 +169,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     elif args.out:
         from marsmarket.plan_files import save_plan
 
-        meta: dict[str, Any] = {"scenario": problem.name, "mode": result.mode, "mapa": result.mapa}
-        if result.unallocated_reasons:  # an extra key: checks ignore it (verify names each as a missing task)
-            meta["unallocated"] = result.unallocated_reasons
-        save_plan(result.plan, args.out, meta)
+        save_plan(result.plan, args.out, _plan_keys(result))
         written.append(args.out)
     out = result.to_json()
     out["whistling"] = whistling_json(args)
