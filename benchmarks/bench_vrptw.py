@@ -192,6 +192,30 @@ def auctions(problems: dict[str, Problem], fleet: int | None = None) -> None:
             )
 
 
+def market_rc208() -> None:
+    """RC208: the market's travel (DIMACS) and allocation; it plans on unrounded distances (a plan feasible there
+    is feasible under DIMACS, whose legs are never longer), judged under DIMACS."""
+    from marsmarket.market import run_market
+    from marsmarket.timing import route_violations
+
+    judge = instances()["RC208"]
+    plan_on = load_vrplib(DATA / "RC208.vrp", metric="euclidean")
+    print("\nRC208, the market (OTnorm, planned on unrounded distances, travel under DIMACS; optimum 776.1)")
+    print("| MAPA | allocated | travel | gap to 776.1 | feasible (DIMACS) | CPU s |")
+    print("|---|---|---|---|---|---|")
+    for mapa in (1, 3):
+        t0 = time.process_time()
+        res = run_market(plan_on, "otnorm", mapa, seed=0)
+        cpu = time.process_time() - t0
+        routes = res.plan.to_indices(judge)
+        travel = sum(judge.route_distance(k, r) for k, r in enumerate(routes))
+        ok = all(not route_violations(judge, k, r) for k, r in enumerate(routes))
+        gap = relative_gap(travel, PUBLISHED["RC208"])
+        print(
+            f"| {mapa} | {res.allocated}/{judge.n_tasks} | {travel:.1f} | {100 * (gap or 0):.2f}% | {ok} | {cpu:.1f} |"
+        )
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print Markdown tables."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -204,9 +228,13 @@ def main(argv: list[str] | None = None) -> int:
         "--auctions", action="store_true", help="the auctions table only (C101, RC208, the 25-customer set)"
     )
     ap.add_argument("--fleet", type=int, default=None, help="with --auctions: the first FLEET vehicles only")
+    ap.add_argument("--market", action="store_true", help="the market on RC208 only")
     args = ap.parse_args(argv)
     if args.fleet is not None and (not args.auctions or args.fleet < 1):
         ap.error("--fleet: a positive number of vehicles, with --auctions")
+    if args.market:
+        market_rc208()
+        return 0
     if args.auctions:
         auctions({**instances(), **small(tuple(args.only or SMALL))}, args.fleet)
         return 0

@@ -42,7 +42,7 @@ def sequential_auction(problem: Problem, bids: Bids) -> tuple[list[list[int]], l
     Examples
     --------
     >>> from marsmarket.problem import Rover, Task
-    >>> from marsmarket.solvers._feasible import feasible_insertions
+    >>> from marsmarket.feasible import feasible_insertions
     >>> p = Problem((Rover("r", 0, 0, capacity=1.0),), (Task("a", 1, 0, demand=1.0), Task("b", 2, 0, demand=1.0)))
     >>> sequential_auction(p, lambda k, route, ts: feasible_insertions(p, k, route, ts, "minsum")[:2])
     ([[0]], [1])

@@ -41,7 +41,7 @@ network's lower bounds, and the network is consistent exactly when that
 schedule meets every upper bound; the minimal network's upper bounds are
 the latest starts, computed backwards.  Full path consistency
 (Floyd-Warshall, as the paper runs it, O(n^3) per insertion) gives the
-same answer; :func:`marsmarket.solvers._feasible.feasible_insertions` gets
+same answer; :func:`marsmarket.feasible.feasible_insertions` gets
 it in O(1) per position from those two passes, and the makespan is the
 earliest schedule's end time.  ``tests/solvers/test_tessi.py`` checks the
 two against an explicit STN solved by networkx's Floyd-Warshall.
@@ -60,11 +60,11 @@ import time
 
 import numpy as np
 
+from marsmarket.feasible import feasible_insertions
 from marsmarket.plan import Plan
 from marsmarket.problem import Problem
 from marsmarket.solvers._auction import sequential_auction, unallocated_reasons
 from marsmarket.solvers._common import routes_value
-from marsmarket.solvers._feasible import feasible_insertions
 from marsmarket.solvers._formulation import resolve_objective
 from marsmarket.solvers.results import SolveResult
 from marsmarket.timing import route_schedule, unreachable_tasks

@@ -234,18 +234,20 @@ def check_size(command: str, tasks: int, rovers: int, where: str = "scenario") -
             raise InputError(f"{count} {what} is more than `{command}` supports ({limit} {what})", field=where)
 
 
-#: Commands that plan with the market or run the rover stack: they refuse a constrained
-#: scenario (windows, shifts, ends, capacities, another objective or metric) until a later issue.
+#: Commands that plan with the market or run the rover stack: they refuse another metric, and all but
+#: ``run`` a constrained scenario (windows, shifts, ends, capacities, another objective); ``run`` refuses
+#: the options its market cannot honour under constraints (:mod:`marsmarket.market.constrained`).
 MARKET_COMMANDS = frozenset({"run", "execute", "keys", "rover", "optrader", "table1", "compare"})
 
 
-def load_problem(args: argparse.Namespace, command: str) -> Problem:
+def load_problem(args: argparse.Namespace, command: str, constraints: bool = False) -> Problem:
     """The scenario named on the command line (TOML/JSON, a VRPLIB ``.vrp``, a Solomon ``.txt``), or the built-in
     Mars field, with the distance convention of ``--metric`` when given.
 
     Within ``command``'s size limits (:data:`LIMITS`), checked before the problem is built.  A command of
     :data:`MARKET_COMMANDS` refuses a scenario the market cannot plan yet
-    (:func:`marsmarket.constraints.market_refusal`): one line naming the file and the field.
+    (:func:`marsmarket.constraints.market_refusal`): one line naming the file and the field; with
+    ``constraints`` (``run`` in-process) only another metric is refused here.
     """
     from dataclasses import replace
 
@@ -262,7 +264,7 @@ def load_problem(args: argparse.Namespace, command: str) -> Problem:
         problem = problem if metric is None else replace(problem, metric=metric)
     else:
         problem = load_scenario(source, max_tasks=max_tasks, max_rovers=max_rovers, metric=metric)
-    refusal = market_refusal(problem, source or "mars") if command in MARKET_COMMANDS else None
+    refusal = market_refusal(problem, source or "mars", not constraints) if command in MARKET_COMMANDS else None
     if refusal is not None:
         raise refusal
     return problem

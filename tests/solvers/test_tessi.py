@@ -11,11 +11,11 @@ import pytest
 from hypothesis import given
 from solvers_strategies import timed_problem, timed_problems
 
+from marsmarket.feasible import feasible_insertions
 from marsmarket.problem import Problem, Rover, Task
 from marsmarket.scenarios import mars
 from marsmarket.solvers import solve, solve_ssi, solve_tessi
 from marsmarket.solvers._auction import NO_ROOM
-from marsmarket.solvers._feasible import feasible_insertions
 from marsmarket.solvers.tessi import tessi_bids, tessi_routes
 from marsmarket.timing import TIME_RTOL, exceeds, route_schedule, route_violations, unreachable_tasks
 from marsmarket.verify import check_plan
