@@ -34,6 +34,7 @@ swaps and K-swaps could still find there.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import statistics
 import time
@@ -63,15 +64,36 @@ VARIANTS = {
 MODES = ("otnorm", "otafter")
 
 
+#: ``--optima FILE``: proven optima cached as ``{"ROCKSxROVERS/SEED": cost}`` (a field not proven is not written).
+OPTIMA: dict[str, float] = {}
+OPTIMA_FILE: str | None = None
+
+
 def _optimum(rocks: int, rovers: int, seed: int, limit: float) -> float | None:
     from marsmarket.solvers import solve_exact
 
+    key = f"{rocks}x{rovers}/{seed}"
+    if key in OPTIMA:
+        return OPTIMA[key]
     res = solve_exact(mars(seed, rocks=rocks, rovers=rovers), objective="minsum", time_limit=limit)
-    return float(res.objective) if res.status == "optimal" and res.objective is not None else None
+    if res.status != "optimal" or res.objective is None:
+        return None
+    OPTIMA[key] = float(res.objective)
+    if OPTIMA_FILE is not None:
+        with open(OPTIMA_FILE, "w", encoding="utf-8") as f:
+            json.dump(OPTIMA, f, indent=1, sort_keys=True)
+    return OPTIMA[key]
 
 
 def _quality(
-    rocks: int, rovers: int, seeds: int, limit: float, modes: tuple[str, ...] = MODES, repeat: int = 3
+    rocks: int,
+    rovers: int,
+    seeds: int,
+    limit: float,
+    modes: tuple[str, ...] = MODES,
+    repeat: int = 3,
+    mapas: tuple[int, ...] = (1, 3, 6),
+    per_field: bool = False,
 ) -> None:
     print(f"== Quality and time, {rocks} x {rovers}, seeds 0-{seeds - 1} (gap to the proven optimum)")
     optima = {}
@@ -81,7 +103,7 @@ def _quality(
         print(f"  seed {s}: optimum {opt} ({time.perf_counter() - t0:.1f} s)", flush=True)
         if opt is not None:
             optima[s] = opt
-    for mapa in (1, 3, 6):
+    for mapa in mapas:
         for mode in modes:
             gaps: dict[str, list[float]] = {name: [] for name in VARIANTS}
             cpu: dict[str, list[float]] = {name: [] for name in VARIANTS}
@@ -110,6 +132,10 @@ def _quality(
                     f"{1000 * statistics.median(wall[name]):6.0f} ms",
                     flush=True,
                 )
+                if per_field:
+                    cells = " ".join(f"{s}:{100 * g:.3f}%" for s, g in zip(optima, gaps[name], strict=True))
+                    near = sum(g <= 1e-4 for g in gaps[name])
+                    print(f"      per field {cells}; within 0.01% of the optimum on {near}/{len(optima)}", flush=True)
 
 
 def _timing(seeds: int, repeats: int) -> None:
@@ -265,8 +291,12 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--repeat", type=int, default=3, help="timed runs of each variant per seed (least CPU kept)")
     ap.add_argument("--exact-seconds", type=float, default=300.0)
+    ap.add_argument("--optima", default=None, help="JSON file caching the proven optima (read, then extended)")
     ap.add_argument("--fault-runs", type=int, default=100)
     ap.add_argument("--tiny-runs", type=int, default=100)
+    ap.add_argument("--mapas", default="1,3,6", help="quality: the MAPAs, comma separated (default 1,3,6)")
+    ap.add_argument("--modes", default=",".join(MODES), help=f"quality: the modes (default {','.join(MODES)})")
+    ap.add_argument("--per-field", action="store_true", help="quality: also each field's gap and the fields at 0.01%%")
     ap.add_argument("--large", action="store_true", help="also 200 x 10 on 3 seeds (OTnorm only)")
     ap.add_argument("--skip-quality", action="store_true")
     ap.add_argument("--skip-faults", action="store_true")
@@ -280,15 +310,25 @@ def main() -> None:
     ap.add_argument("--at", default="paper:1", help="the variant and MAPA the diagnosis looks at (paper:1)")
     ap.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated variants (paper first)")
     a = ap.parse_args()
+    if a.optima:
+        global OPTIMA_FILE
+        OPTIMA_FILE = a.optima
+        try:
+            with open(a.optima, encoding="utf-8") as f:
+                OPTIMA.update(json.load(f))
+        except FileNotFoundError:
+            pass
     chosen = a.variants.split(",")
     if chosen[0] != "paper" or not set(chosen) <= set(VARIANTS):
         ap.error(f"--variants: paper first, then any of {', '.join(VARIANTS)}")
     for name in [v for v in VARIANTS if v not in chosen]:
         del VARIANTS[name]
+    mapas = tuple(int(x) for x in a.mapas.split(","))
     if not a.skip_quality:
-        _quality(50, 6, a.seeds, a.exact_seconds, repeat=a.repeat)
+        modes = tuple(a.modes.split(","))
+        _quality(50, 6, a.seeds, a.exact_seconds, modes, a.repeat, mapas, a.per_field)
     if a.large:
-        _quality(200, 10, 3, a.exact_seconds, ("otnorm",), repeat=a.repeat)
+        _quality(200, 10, 3, a.exact_seconds, ("otnorm",), a.repeat, mapas, a.per_field)
     if not a.skip_faults:
         _faults(a.fault_runs, 20, 4)
     if not a.skip_tiny:

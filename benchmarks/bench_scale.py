@@ -54,19 +54,22 @@ def _sizes(text: str) -> list[tuple[int, int]]:
 
 
 # ----------------------------------------------------------------- child side
-def _child(rocks: int, rovers: int, seed: int) -> None:
-    from marsmarket.market import run_market
+def _child(rocks: int, rovers: int, seed: int, contracts: str) -> None:
+    from marsmarket.market import MarketConfig, run_market
 
     problem = mars(seed, rocks=rocks, rovers=rovers)
     t0 = time.perf_counter()
-    res = run_market(problem, "otnorm", 1, seed=seed)
+    res = run_market(problem, "otnorm", 1, seed=seed, config=MarketConfig(contracts=contracts))
     wall = time.perf_counter() - t0
     print(json.dumps({"wall": wall, "cost": res.cost(), "auctions": res.auctions, "quiescent": res.quiescent}))
 
 
-def _run_child(rocks: int, rovers: int, seed: int, timeout: float) -> dict[str, float] | None:
-    """Run one market in a subprocess; its result plus its peak RSS (MB), or None on timeout."""
-    cmd = [sys.executable, __file__, "--child", f"{rocks}x{rovers}", str(seed)]
+def _run_child(
+    rocks: int, rovers: int, seed: int, timeout: float, contracts: str = "single"
+) -> dict[str, float] | None:
+    """Run one market in a subprocess; its result plus its peak RSS (MB) and CPU time (s, user + sys, the whole
+    child: start-up included), or None on timeout."""
+    cmd = [sys.executable, __file__, "--child", f"{rocks}x{rovers}", str(seed), contracts]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
     deadline = time.monotonic() + timeout
     while True:
@@ -83,18 +86,22 @@ def _run_child(rocks: int, rovers: int, seed: int, timeout: float) -> dict[str, 
         raise RuntimeError(f"market child {rocks}x{rovers} seed {seed} failed (status {status})")
     row = json.loads(out.strip().splitlines()[-1])
     row["rss_mb"] = usage.ru_maxrss / 1024.0  # kilobytes on Linux
+    row["cpu"] = usage.ru_utime + usage.ru_stime
     return row
 
 
 # ------------------------------------------------------------------- sections
-def _market(sizes: list[tuple[int, int]], seeds: int, timeout: float) -> dict[tuple[int, int], list[dict]]:
-    print(f"== Market to quiescence (OTnorm, MAPA 1, WHISTLING; {seeds} seed(s), one subprocess each)")
-    print(f"  {'size':>9} {'wall s (median)':>16} {'peak RSS MB':>12} {'auctions':>9} {'cost':>10}")
+def _market(
+    sizes: list[tuple[int, int]], seeds: int, timeout: float, contracts: str = "single"
+) -> dict[tuple[int, int], list[dict]]:
+    print(f"== Market to quiescence (OTnorm, MAPA 1, WHISTLING, --contracts {contracts}; {seeds} seed(s), "
+          "one subprocess each)")  # fmt: skip
+    print(f"  {'size':>9} {'wall s (median)':>16} {'CPU s':>8} {'peak RSS MB':>12} {'auctions':>9} {'cost':>10}")
     results: dict[tuple[int, int], list[dict]] = {}
     for rocks, rovers in sizes:
         rows = []
         for seed in range(seeds):
-            row = _run_child(rocks, rovers, seed, timeout)
+            row = _run_child(rocks, rovers, seed, timeout, contracts)
             if row is None:
                 print(f"  {rocks}x{rovers} seed {seed}: no quiescence within {timeout:g} s (killed)")
                 continue
@@ -104,7 +111,8 @@ def _market(sizes: list[tuple[int, int]], seeds: int, timeout: float) -> dict[tu
             walls = [r["wall"] for r in rows]
             print(
                 f"  {f'{rocks}x{rovers}':>9} {statistics.median(walls):>10.2f} "
-                f"({min(walls):.2f}-{max(walls):.2f}) {max(r['rss_mb'] for r in rows):>12.0f} "
+                f"({min(walls):.2f}-{max(walls):.2f}) {statistics.median(r['cpu'] for r in rows):>8.2f} "
+                f"{max(r['rss_mb'] for r in rows):>12.0f} "
                 f"{statistics.median(r['auctions'] for r in rows):>9.0f} "
                 f"{statistics.median(r['cost'] for r in rows):>10.1f}"
             )
@@ -200,13 +208,14 @@ def _trace(size: tuple[int, int], seconds: float) -> None:
 
 def main() -> None:
     """Parse options and run the selected sections."""
-    if len(sys.argv) == 4 and sys.argv[1] == "--child":
+    if len(sys.argv) == 5 and sys.argv[1] == "--child":
         rocks, rovers = _sizes(sys.argv[2])[0]
-        _child(rocks, rovers, int(sys.argv[3]))
+        _child(rocks, rovers, int(sys.argv[3]), sys.argv[4])
         return
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", default=_SIZES, help=f"rocks x rovers, comma separated (default {_SIZES})")
     ap.add_argument("--sections", default="market,table,trace", help="market, table, trace (default all)")
+    ap.add_argument("--contracts", default="single", help="market: the contracts, comma separated runs (single,pair)")
     ap.add_argument("--seeds", type=int, default=1, help="market seeds per size (default 1)")
     ap.add_argument("--timeout", type=float, default=1800.0, help="seconds before a market run is killed")
     ap.add_argument("--budget", type=float, default=None, help="table: seconds per method (default: market's)")
@@ -218,7 +227,9 @@ def main() -> None:
     sections = {s.strip() for s in args.sections.split(",")}
     market: dict[tuple[int, int], list[dict]] = {}
     if "market" in sections:
-        market = _market(sizes, args.seeds, args.timeout)
+        for contracts in args.contracts.split(","):  # the first kind is the one the table compares
+            done = _market(sizes, args.seeds, args.timeout, contracts)
+            market = market or done
     if "table" in sections:
         _table(sizes, market, args.budget, args.exact_seconds, args.timeout)
     if "trace" in sections:
