@@ -50,7 +50,7 @@ from marsmarket.market.contracts import Contract, Pending, Quote, Sale, register
 from marsmarket.market.disclosure import SellerView
 from marsmarket.market.messages import Award, Bid, CallForBids
 from marsmarket.market.turns import Sync
-from marsmarket.scheduling.pairs import pair_split
+from marsmarket.scheduling.pairs import neighbours, pair_split
 from marsmarket.scheduling.scheduler import Scheduler
 
 if TYPE_CHECKING:
@@ -104,6 +104,8 @@ def pair_offer(
     own = list(scheduler.route)
     if len(set(route_a)) != len(route_a) or len(route_a) != len(call.tasks) or set(route_a) & set(own):
         return ()
+    if not neighbours(seller.start, scheduler.starts(), atlas.dist, route_a, own):
+        return ()  # too far apart for a re-split to pay: no search
     seed = zlib.crc32("\n".join([*call.tasks, "", *(ids[t] for t in own)]).encode("utf-8"))
     new_a, new_b = pair_split(seller.start, scheduler.starts(), atlas.dist, route_a, own, seed=seed)
     taken = [t for t in new_b if t not in set(own)]

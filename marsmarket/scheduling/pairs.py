@@ -18,13 +18,28 @@ iterated local search (Lourenco, Martin and Stuetzle 2003): a double-bridge
 kick and a descent from the new edges only, kept if shorter (on a short path,
 which has few double bridges, a random restart and a full descent instead).
 
+Bounded: at most :data:`KICKS` kicks per split (and :data:`PATIENCE` in a
+row that find nothing shorter), whatever the routes' lengths.
+
 Deterministic: the kicks come from a generator seeded by the routes
 themselves, so the same two routes give the same split, wherever computed.
+So a split is a pure function of its inputs (the pair's distance matrix and
+the seed), and the last :data:`MEMO` are remembered, keyed by a digest of
+both: a market asks the same pair the same question again and again (every
+call of an unchanged route to an unchanged bidder), and the answer comes
+back without a search.
+
+:func:`neighbours` is the test a bidder applies before searching: two
+routes whose nodes (positions and tasks) never come within the longest edge
+of either route are too far apart for a re-split to pay (every split other
+than the old one uses at least one edge between the two sets).
 """
 
 from __future__ import annotations
 
+import hashlib
 import zlib
+from collections import OrderedDict
 from collections.abc import Sequence
 
 import numpy as np
@@ -32,18 +47,17 @@ import numpy as np
 from marsmarket.scheduling.atlas import Matrix
 from marsmarket.scheduling.routes import descend
 
-__all__ = ["PATIENCE", "pair_split"]
+__all__ = ["KICKS", "MEMO", "PATIENCE", "neighbours", "pair_split"]
 
 #: The iterated local search stops after this many kicks in a row that found nothing shorter.
 PATIENCE = 12
+#: ... and after this many kicks in all (the work bound of one split).
+KICKS = 40
+#: Splits remembered (a digest of the inputs and the answer: a few hundred bytes each).
+MEMO = 4096
+_memo: OrderedDict[bytes, tuple[int, ...] | None] = OrderedDict()
 _TOL = 1e-9
 _BRIDGE = 11  # from this many nodes between the rovers a kick is a double bridge, below a restart
-
-
-def _seed(route_a: Sequence[int], route_b: Sequence[int]) -> np.random.Generator:
-    """A generator seeded by the two routes (so the split does not depend on who computes it)."""
-    key = np.asarray([len(route_a), *route_a, *route_b], dtype=np.int64).tobytes()
-    return np.random.default_rng(zlib.crc32(key))
 
 
 def _length(m: np.ndarray, q: np.ndarray) -> float:
@@ -102,14 +116,38 @@ def pair_split(
     m[:n, :n] = dist[np.ix_(tasks, tasks)]
     m[s, :n] = m[:n, s] = start_a[tasks]
     m[e, :n] = m[:n, e] = start_b[tasks]
-    q = np.array([s, *range(len(a)), z, *range(n - 1, len(a) - 1, -1), e], dtype=np.intp)
+    limit = PATIENCE if patience is None else patience
+    rng_seed = zlib.crc32(np.asarray([len(a), *a, *b], dtype=np.int64).tobytes()) if seed is None else seed
+    head = np.asarray([len(a), limit, rng_seed], dtype=np.int64).tobytes()
+    key = hashlib.blake2b(head + m.tobytes(), digest_size=16).digest()
+    if key in _memo:
+        _memo.move_to_end(key)
+        found = _memo[key]
+    else:
+        found = _search(m, len(a), limit, np.random.default_rng(rng_seed))
+        _memo[key] = found
+        if len(_memo) > MEMO:
+            _memo.popitem(last=False)
+    if found is None:
+        return a, b
+    cut = found.index(z)
+    return [int(tasks[x]) for x in found[1:cut]], [int(tasks[x]) for x in found[cut + 1 : -1][::-1]]
+
+
+def _search(m: np.ndarray, na: int, limit: int, rng: np.random.Generator) -> tuple[int, ...] | None:
+    """The iterated local search over the joined path of ``m`` (A's ``na`` tasks first): the best path found, or
+    ``None`` if none is shorter than the old one."""
+    n = m.shape[0] - 3
+    s, z, e = n, n + 1, n + 2
+    q = np.array([s, *range(na), z, *range(n - 1, na - 1, -1), e], dtype=np.intp)
     old = _length(m, q)
-    q = descend(m, q, None)
+    q = descend(m, q, _boundary(m, q, na))
     best, best_len = q, _length(m, q)
-    rng = _seed(a, b) if seed is None else np.random.default_rng(seed)
     inner = q.size - 2  # the tasks and Z
-    idle, limit = 0, PATIENCE if patience is None else patience
-    while idle < limit:
+    idle = 0
+    for _ in range(KICKS):
+        if idle >= limit:
+            break
         idle += 1
         if inner >= _BRIDGE:  # double bridge: A B C D -> A C B D
             i, j, k = (int(x) for x in np.sort(rng.choice(np.arange(2, inner + 1), size=3, replace=False)))
@@ -123,9 +161,59 @@ def pair_split(
         length = _length(m, new)
         if length < best_len - _TOL:
             best, best_len, idle = new, length, 0
-    if best_len >= old - _TOL:
-        return a, b
-    cut = int(np.flatnonzero(best == z)[0])
-    new_a = [int(tasks[x]) for x in best[1:cut]]
-    new_b = [int(tasks[x]) for x in best[cut + 1 : -1][::-1]]
-    return new_a, new_b
+    return None if best_len >= old - _TOL else tuple(int(x) for x in best)
+
+
+def _boundary(m: np.ndarray, q: np.ndarray, na: int) -> list[tuple[int, int]]:
+    """The edges of the joined path ``q`` at a node within reach (the longest edge of either route) of the
+    other rover's nodes, and Z's two: where the routes meet, so where a move between them can begin (in
+    path order, reversed: the descent pops from the end)."""
+    n = m.shape[0] - 3
+    side_a, side_b = np.r_[n, 0:na], np.r_[n + 2, na:n]
+    edges = m[q[:-1], q[1:]]
+    z = int(np.flatnonzero(q == n + 1)[0])
+    reach = max(np.delete(edges, [z - 1, z]).max(initial=0.0), 0.0)
+    cross = m[np.ix_(side_a, side_b)]
+    near = np.zeros(n + 3, dtype=bool)
+    near[side_a[cross.min(axis=1) <= reach]] = True
+    near[side_b[cross.min(axis=0) <= reach]] = True
+    near[n + 1] = True
+    hot = near[q[:-1]] | near[q[1:]]
+    return [(int(q[p]), int(q[p + 1])) for p in np.flatnonzero(hot)[::-1]]
+
+
+def neighbours(
+    start_a: np.ndarray, start_b: np.ndarray, dist: Matrix, route_a: Sequence[int], route_b: Sequence[int]
+) -> bool:
+    """Whether two routes come near enough for a re-split to be worth a search: some node of one (its rover's
+    position or a task) lies within the longest edge of either route of some node of the other.
+
+    Any split other than the old one joins the two sets by at least one edge (a task of one rover next to
+    the other's position or task), so two routes farther apart than every edge of both would have to trade
+    edges for a longer one; the search is skipped there (a heuristic bound, like a granular neighbourhood's:
+    not a proof that no split gains).
+
+    Examples
+    --------
+    >>> x = np.array([1.0, 2.0, 50.0])
+    >>> d = np.abs(np.subtract.outer(x, x))
+    >>> neighbours(np.abs(x - 0.0), np.abs(x - 3.0), d, [0], [1])
+    True
+    >>> neighbours(np.abs(x - 0.0), np.abs(x - 60.0), d, [0], [2])
+    False
+    """
+    a, b = np.asarray(route_a, dtype=np.intp), np.asarray(route_b, dtype=np.intp)
+    if a.size == 0 or b.size == 0:  # one rover idle: near if the other's route passes within its reach
+        busy, start, idle_start = (a, start_a, start_b) if a.size else (b, start_b, start_a)
+        if busy.size == 0:
+            return False
+        reach = max(float(start[busy[0]]), float(dist[busy[:-1], busy[1:]].max(initial=0.0)))
+        return bool(idle_start[busy].min() <= reach)
+    reach = max(
+        float(start_a[a[0]]),
+        float(start_b[b[0]]),
+        float(dist[a[:-1], a[1:]].max(initial=0.0)),
+        float(dist[b[:-1], b[1:]].max(initial=0.0)),
+    )
+    gap = min(float(dist[np.ix_(a, b)].min()), float(start_a[b].min()), float(start_b[a].min()))
+    return gap <= reach

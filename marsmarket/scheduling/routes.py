@@ -98,6 +98,11 @@ def extended_matrix(
     return m
 
 
+#: A move: ``(0, i, j, 0, 0)`` reverses q[i..j] (2-opt); ``(1, i, L, h, reversed)`` moves the segment q[i..i+L-1]
+#: into gap h (or-opt).
+Move = tuple[int, int, int, int, int]
+
+
 _SIGNS = np.array([1.0, 1.0, -1.0, -1.0, -1.0, 1.0])
 
 
@@ -150,27 +155,116 @@ def _build_gap_moves(k: int, g: int) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return np.concatenate(rows, axis=1), np.concatenate(cols, axis=1), np.concatenate(desc, axis=1)
 
 
-_cached_gap_moves = lru_cache(maxsize=2048)(_build_gap_moves)
+#: Paths of at most this many tasks read their moves from cached tables (a lookup, one gather and a product:
+#: cheaper than :class:`_Path`'s slices on a short path); longer ones from :class:`_Path` (no table, nothing
+#: cached: a table of a long path is large and its gaps rarely recur).
+_TABLED = 64
+_gap_moves = lru_cache(maxsize=2048)(_build_gap_moves)
 
 
-def _gap_moves(k: int, g: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    # short paths recur all the time (and their tables are small): keep them
-    return _cached_gap_moves(k, g) if k <= 64 else _build_gap_moves(k, g)
-
-
-def _best(m: np.ndarray, q: np.ndarray, g: int) -> np.ndarray | None:
-    """Descriptor of the best improving move at gap ``g``, or ``None``."""
+def _best(m: np.ndarray, q: np.ndarray, g: int) -> Move | None:
+    """The best improving move at gap ``g`` of a short path (its cached table), or ``None``."""
     rows, cols, desc = _gap_moves(q.size - 2, g)
     if rows.shape[1] == 0:
         return None
     gains = _SIGNS @ m.ravel().take(q.take(rows) * m.shape[1] + q.take(cols))  # m[q[rows], q[cols]], 2x faster
     a = int(gains.argmax())
-    return desc[:, a] if gains[a] > _TOL else None
+    if not gains[a] > _TOL:
+        return None
+    kind, i, j, h, rev = (int(x) for x in desc[:, a])
+    return (kind, i, j, h, rev)
 
 
-def _apply(q: np.ndarray, move: np.ndarray) -> tuple[np.ndarray, list[tuple[int, int]]]:
+class _Path:
+    """An extended path ``q`` over ``m`` with what every gap's moves read: each edge's length and, per segment
+    length L, what removing the segment starting at each position saves (``(d(p, s0) + d(s1, n)) - d(p, n)``).
+
+    A move's gain is the length of the three edges it removes minus the three it creates (or-opt: segment
+    q[i..i+L-1] into gap h, maybe reversed), or of two and two (2-opt: reverse q[i..j]), summed as
+    ``((removed + removed) - created - created) + (kept - created)``.  Every term is read straight from ``m``
+    by path position (slices and O(k) gathers; no per-gap tables, nothing cached), so a gap costs O(k) at any
+    length.  The moves of a gap, in order: 2-opt with the gap as its left gap (j ascending) and as its right
+    gap (i ascending), then per L = 1..3 and direction the segments touching the gap into every gap away from
+    them (segment-major), then every other segment into the gap; the first best wins.
+    """
+
+    def __init__(self, m: np.ndarray, q: np.ndarray) -> None:
+        self.m = m
+        self.set(q)
+
+    def set(self, q: np.ndarray) -> None:
+        """Take ``q`` as the path."""
+        m, k = self.m, q.size - 2
+        self.q, self.k = q, k
+        self.edge = m[q[:-1], q[1:]]  # edge[x] = m[q[x], q[x + 1]], x = 0..k
+        self.lengths = range(1, min(_MAX_SEG, k - 1) + 1)
+        # rem[L][i - 1]: removing the segment q[i..i+L-1], i = 1..k-L+1
+        self.rem = {n: (self.edge[: k - n + 1] + self.edge[n:]) - m[q[: k - n + 1], q[n + 1 :]] for n in self.lengths}
+
+    def gains(self, g: int) -> tuple[np.ndarray, list[tuple[int, int, int, int]]]:
+        """The gains of every move at gap ``g``, and the blocks they come in (kind, size, L, first segment)."""
+        m, q, k, edge = self.m, self.q, self.k, self.edge
+        e = k + 1
+        here = edge[g]
+        row_g, col_h = m[q[g], q], m[q, q[g + 1]]  # m[q[g], q[x]] and m[q[x], q[g + 1]] by position x
+        parts = [
+            ((here + edge[g + 2 : k + 1]) - row_g[g + 2 : k + 1]) - m[q[g + 1], q[g + 3 : k + 2]],  # 2-opt, i = g+1
+            ((edge[: max(0, g - 1)] + here) - m[q[: max(0, g - 1)], q[g]]) - col_h[1:g],  # 2-opt, j = g
+        ]
+        blocks = [(-1, parts[0].size, 0, 0), (-2, parts[1].size, 0, 0)]
+        gaps = np.arange(e)
+        for n in self.lengths:
+            lo, hi = max(1, g - n + 1), min(g + 1, k - n + 1)
+            near = np.arange(lo, hi + 1)
+            away = (gaps < near[:, None] - 1) | (gaps > near[:, None] + n - 1)
+            rem = self.rem[n]
+            for rev in (0, 1) if n > 1 else (0,):
+                head, tail = (near + n - 1, near) if rev else (near, near + n - 1)
+                into = m[q[:e, None], q[head][None, :]].T  # m[q[h], head]
+                out = m[q[tail][:, None], q[None, 1:]]  # m[tail, q[h + 1]]
+                touching = ((rem[near - 1][:, None] - into) + (edge[None, :] - out))[away]
+                heads = row_g[n : k + 1] if rev else row_g[1 : k - n + 2]
+                tails = col_h[1 : k - n + 2] if rev else col_h[n : k + 1]
+                every = (rem - heads) + (here - tails)  # every segment into gap g
+                far = np.concatenate((every[: lo - 1], every[hi:])) if lo <= hi else every
+                parts += [touching, far]
+                blocks += [(rev, touching.size, n, lo), (2 + rev, far.size, n, lo if lo <= hi else 0)]
+        return np.concatenate(parts), blocks
+
+    def move(self, g: int, a: int, blocks: list[tuple[int, int, int, int]]) -> Move:
+        """The move at column ``a`` of gap ``g``'s gains."""
+        k = self.k
+        for kind, size, n, lo in blocks:
+            if a >= size:
+                a -= size
+            elif kind == -1:
+                return (0, g + 1, g + 2 + a, 0, 0)
+            elif kind == -2:
+                return (0, 1 + a, g, 0, 0)
+            elif kind < 2:  # a segment touching g, into gap h
+                hi = min(g + 1, k - n + 1)
+                near = np.arange(lo, hi + 1)
+                gaps = np.arange(k + 1)
+                rows, cols = np.nonzero((gaps < near[:, None] - 1) | (gaps > near[:, None] + n - 1))
+                return (1, int(near[rows[a]]), n, int(cols[a]), kind)
+            else:  # another segment into g (lo = 0: none touches g)
+                hi = min(g + 1, k - n + 1)
+                i = 1 + a if lo == 0 or a < lo - 1 else hi + 1 + (a - (lo - 1))
+                return (1, i, n, g, kind - 2)
+        raise IndexError(a)
+
+    def best(self, g: int) -> Move | None:
+        """The best improving move at gap ``g``, or ``None``."""
+        gains, blocks = self.gains(g)
+        if gains.size == 0:
+            return None
+        a = int(gains.argmax())
+        return self.move(g, a, blocks) if gains[a] > _TOL else None
+
+
+def _apply(q: np.ndarray, move: Move) -> tuple[np.ndarray, list[tuple[int, int]]]:
     """Apply a move; return the new path and the edges it created."""
-    kind, i, a, h, rev = (int(x) for x in move)
+    kind, i, a, h, rev = move
     if kind == 0:
         j = a
         q = q.copy()
@@ -200,15 +294,19 @@ def descend(m: np.ndarray, q: np.ndarray, dirty: list[tuple[int, int]] | None) -
         dirty = all_edges(q)[::-1]  # popped from the end: start at the rover
     pos = np.empty(int(q.max()) + 1, dtype=np.intp)  # node ids need not be 0..k+1 (a subset of a matrix)
     pos[q] = np.arange(q.size)
+    path = _Path(m, q) if q.size - 2 > _TABLED else None
     while dirty:
         u, v = dirty.pop()
         pu, pv = pos[u], pos[v]
         if abs(pu - pv) != 1:
             continue
-        move = _best(m, q, int(min(pu, pv)))
+        g = int(min(pu, pv))
+        move = path.best(g) if path is not None else _best(m, q, g)
         if move is None:
             continue
         q, created = _apply(q, move)
+        if path is not None:
+            path.set(q)
         pos[q] = np.arange(q.size)
         dirty.append((u, v))  # it may survive the move (carried in a segment): look again
         dirty.extend(created)
