@@ -197,61 +197,32 @@ class _Path:
         m, k = self.m, q.size - 2
         self.q, self.k = q, k
         self.edge = m[q[:-1], q[1:]]  # edge[x] = m[q[x], q[x + 1]], x = 0..k
-        self.lengths = range(1, min(_MAX_SEG, k - 1) + 1)
-        # rem[L][i - 1]: removing the segment q[i..i+L-1], i = 1..k-L+1
-        self.rem = {n: (self.edge[: k - n + 1] + self.edge[n:]) - m[q[: k - n + 1], q[n + 1 :]] for n in self.lengths}
+        # removing the segment q[i..i+L-1], i = 1..k-L+1, at _layout's offset of L plus i - 1
+        lengths = range(1, min(_MAX_SEG, k - 1) + 1)
+        self.rem = np.concatenate(
+            [(self.edge[: k - n + 1] + self.edge[n:]) - m[q[: k - n + 1], q[n + 1 :]] for n in lengths]
+        )
 
-    def gains(self, g: int) -> tuple[np.ndarray, list[tuple[int, int, int, int]]]:
-        """The gains of every move at gap ``g``, and the blocks they come in (kind, size, L, first segment)."""
-        m, q, k, edge = self.m, self.q, self.k, self.edge
-        e = k + 1
+    def gains(self, g: int) -> tuple[np.ndarray, tuple[_Block, ...]]:
+        """The gains of every move at gap ``g``, and the blocks they come in."""
+        m, q, k, edge, rem = self.m, self.q, self.k, self.edge, self.rem
+        lay = _layout(k, g)
         here = edge[g]
         row_g, col_h = m[q[g], q], m[q, q[g + 1]]  # m[q[g], q[x]] and m[q[x], q[g + 1]] by position x
+        into = m[q[: k + 1, None], q[lay.heads][None, :]].T  # touching segment r into gap h: m[q[h], head]
+        out = m[q[lay.tails][:, None], q[None, 1:]]  # ... and m[tail, q[h + 1]]
+        touching = (rem[lay.rems][:, None] - into) + (edge[None, :] - out)
+        every = (rem[lay.far_rems] - row_g[lay.far_heads]) + (here - col_h[lay.far_tails])  # others into g
         parts = [
             ((here + edge[g + 2 : k + 1]) - row_g[g + 2 : k + 1]) - m[q[g + 1], q[g + 3 : k + 2]],  # 2-opt, i = g+1
             ((edge[: max(0, g - 1)] + here) - m[q[: max(0, g - 1)], q[g]]) - col_h[1:g],  # 2-opt, j = g
         ]
-        blocks = [(-1, parts[0].size, 0, 0), (-2, parts[1].size, 0, 0)]
-        gaps = np.arange(e)
-        for n in self.lengths:
-            lo, hi = max(1, g - n + 1), min(g + 1, k - n + 1)
-            near = np.arange(lo, hi + 1)
-            away = (gaps < near[:, None] - 1) | (gaps > near[:, None] + n - 1)
-            rem = self.rem[n]
-            for rev in (0, 1) if n > 1 else (0,):
-                head, tail = (near + n - 1, near) if rev else (near, near + n - 1)
-                into = m[q[:e, None], q[head][None, :]].T  # m[q[h], head]
-                out = m[q[tail][:, None], q[None, 1:]]  # m[tail, q[h + 1]]
-                touching = ((rem[near - 1][:, None] - into) + (edge[None, :] - out))[away]
-                heads = row_g[n : k + 1] if rev else row_g[1 : k - n + 2]
-                tails = col_h[1 : k - n + 2] if rev else col_h[n : k + 1]
-                every = (rem - heads) + (here - tails)  # every segment into gap g
-                far = np.concatenate((every[: lo - 1], every[hi:])) if lo <= hi else every
-                parts += [touching, far]
-                blocks += [(rev, touching.size, n, lo), (2 + rev, far.size, n, lo if lo <= hi else 0)]
-        return np.concatenate(parts), blocks
-
-    def move(self, g: int, a: int, blocks: list[tuple[int, int, int, int]]) -> Move:
-        """The move at column ``a`` of gap ``g``'s gains."""
-        k = self.k
-        for kind, size, n, lo in blocks:
-            if a >= size:
-                a -= size
-            elif kind == -1:
-                return (0, g + 1, g + 2 + a, 0, 0)
-            elif kind == -2:
-                return (0, 1 + a, g, 0, 0)
-            elif kind < 2:  # a segment touching g, into gap h
-                hi = min(g + 1, k - n + 1)
-                near = np.arange(lo, hi + 1)
-                gaps = np.arange(k + 1)
-                rows, cols = np.nonzero((gaps < near[:, None] - 1) | (gaps > near[:, None] + n - 1))
-                return (1, int(near[rows[a]]), n, int(cols[a]), kind)
-            else:  # another segment into g (lo = 0: none touches g)
-                hi = min(g + 1, k - n + 1)
-                i = 1 + a if lo == 0 or a < lo - 1 else hi + 1 + (a - (lo - 1))
-                return (1, i, n, g, kind - 2)
-        raise IndexError(a)
+        for r, cut, resume, f0, f1 in lay.slices:
+            if r >= 0:
+                parts += [touching[r, :cut], touching[r, resume:]]
+            else:
+                parts.append(every[f0:f1])
+        return np.concatenate(parts), lay.blocks
 
     def best(self, g: int) -> Move | None:
         """The best improving move at gap ``g``, or ``None``."""
@@ -260,6 +231,68 @@ class _Path:
             return None
         a = int(gains.argmax())
         return self.move(g, a, blocks) if gains[a] > _TOL else None
+
+    @staticmethod
+    def move(g: int, a: int, blocks: tuple[_Block, ...]) -> Move:
+        """The move at column ``a`` of gap ``g``'s gains."""
+        for size, kind, i, length, h, rev, far in blocks:
+            if a >= size:
+                a -= size
+            elif kind == 0:  # 2-opt: i fixed (j = h + a) or j fixed (i = i + a)
+                return (0, g + 1, g + 2 + a, 0, 0) if i < 0 else (0, 1 + a, g, 0, 0)
+            elif far is None:  # the touching segment at i into gap h + a
+                return (1, i, length, h + a, rev)
+            else:  # another segment into g
+                return (1, int(far[a]), length, g, rev)
+        raise IndexError(a)
+
+
+#: A block of a gap's gains: (size, kind 0 = 2-opt / 1 = or-opt, segment start (2-opt: -1 with i = g+1, else
+#: j = g), L, first gap, reversed, the segments' starts if they go into the gap).
+_Block = tuple[int, int, int, int, int, int, "np.ndarray | None"]
+
+
+class _Layout:
+    """Which positions a gap's moves read (see :class:`_Path`), for paths of k tasks: per touching segment its
+    head, tail and removal index, per other segment the same, how the gains are cut into the moves' order,
+    and the blocks the moves come in."""
+
+    def __init__(self, k: int, g: int) -> None:
+        lengths = range(1, min(_MAX_SEG, k - 1) + 1)
+        offsets = dict(zip(lengths, np.cumsum([0, *(k - n + 1 for n in lengths)]).tolist(), strict=False))
+        heads, tails, rems, far_heads, far_tails, far_rems = [], [], [], [], [], []
+        self.slices: list[tuple[int, int, int, int, int]] = []
+        blocks: list[_Block] = [(max(0, k - g - 1), 0, -1, 0, 0, 0, None), (max(0, g - 1), 0, 1, 0, 0, 0, None)]
+        done = 0
+        for n in lengths:
+            lo, hi = max(1, g - n + 1), min(g + 1, k - n + 1)
+            near = list(range(lo, hi + 1))
+            far = (
+                np.concatenate((np.arange(1, lo), np.arange(hi + 1, k - n + 2)))
+                if lo <= hi
+                else np.arange(1, k - n + 2)
+            )
+            for rev in (0, 1) if n > 1 else (0,):
+                for si in near:
+                    self.slices.append((len(heads), si - 1, si + n, 0, 0))
+                    heads.append(si + n - 1 if rev else si)
+                    tails.append(si if rev else si + n - 1)
+                    rems.append(offsets[n] + si - 1)
+                    blocks += [(si - 1, 1, si, n, 0, rev, None), (k + 1 - si - n, 1, si, n, si + n, rev, None)]
+                self.slices.append((-1, 0, 0, done, done + far.size))
+                done += far.size
+                far_heads.append(far + n - 1 if rev else far)
+                far_tails.append(far if rev else far + n - 1)
+                far_rems.append(offsets[n] + far - 1)
+                blocks.append((far.size, 1, 0, n, g, rev, far))
+        self.heads, self.tails, self.rems = (np.asarray(x, dtype=np.intp) for x in (heads, tails, rems))
+        self.far_heads, self.far_tails, self.far_rems = (
+            np.concatenate(x) if x else np.zeros(0, dtype=np.intp) for x in (far_heads, far_tails, far_rems)
+        )
+        self.blocks = tuple(blocks)
+
+
+_layout = lru_cache(maxsize=512)(_Layout)
 
 
 def _apply(q: np.ndarray, move: Move) -> tuple[np.ndarray, list[tuple[int, int]]]:
