@@ -18,16 +18,17 @@ iterated local search (Lourenco, Martin and Stuetzle 2003): a double-bridge
 kick and a descent from the new edges only, kept if shorter (on a short path,
 which has few double bridges, a random restart and a full descent instead).
 
-Bounded: at most :data:`KICKS` kicks per split (and :data:`PATIENCE` in a
-row that find nothing shorter), whatever the routes' lengths.
+Bounded: a split stops after :data:`PATIENCE` kicks in a row that find
+nothing shorter, or after ``WORK // n`` kicks for n tasks (within
+:data:`KICKS`), so a long pair is kicked less often and the work of one
+split does not grow with the routes beyond the descents' O(n) a move.  Every
+other kick cuts the path at Z (a segment handed to the other rover).
+The first descent starts from the edges where the routes meet
+(:func:`_boundary`), not from every edge: each route is already a local
+optimum of its own.
 
 Deterministic: the kicks come from a generator seeded by the routes
 themselves, so the same two routes give the same split, wherever computed.
-So a split is a pure function of its inputs (the pair's distance matrix and
-the seed), and the last :data:`MEMO` are remembered, keyed by a digest of
-both: a market asks the same pair the same question again and again (every
-call of an unchanged route to an unchanged bidder), and the answer comes
-back without a search.
 
 :func:`neighbours` is the test a bidder applies before searching: two
 routes whose nodes (positions and tasks) never come within the longest edge
@@ -37,9 +38,7 @@ than the old one uses at least one edge between the two sets).
 
 from __future__ import annotations
 
-import hashlib
 import zlib
-from collections import OrderedDict
 from collections.abc import Sequence
 
 import numpy as np
@@ -47,15 +46,14 @@ import numpy as np
 from marsmarket.scheduling.atlas import Matrix
 from marsmarket.scheduling.routes import descend
 
-__all__ = ["KICKS", "MEMO", "PATIENCE", "neighbours", "pair_split"]
+__all__ = ["KICKS", "PATIENCE", "WORK", "neighbours", "pair_split"]
 
-#: The iterated local search stops after this many kicks in a row that found nothing shorter.
-PATIENCE = 12
-#: ... and after this many kicks in all (the work bound of one split).
-KICKS = 40
-#: Splits remembered (a digest of the inputs and the answer: a few hundred bytes each).
-MEMO = 4096
-_memo: OrderedDict[bytes, tuple[int, ...] | None] = OrderedDict()
+#: The iterated local search stops after this many kicks in a row that found nothing shorter ...
+PATIENCE = 24
+#: ... and after ``WORK // n`` kicks in all for n tasks, at least :data:`KICKS`\ [0] and at most
+#: :data:`KICKS`\ [1]: a kick's descent costs O(n) a dirty edge, so a split's work is bounded alike at any size.
+WORK = 1000
+KICKS = (8, 80)
 _TOL = 1e-9
 _BRIDGE = 11  # from this many nodes between the rovers a kick is a double bridge, below a restart
 
@@ -118,16 +116,7 @@ def pair_split(
     m[e, :n] = m[:n, e] = start_b[tasks]
     limit = PATIENCE if patience is None else patience
     rng_seed = zlib.crc32(np.asarray([len(a), *a, *b], dtype=np.int64).tobytes()) if seed is None else seed
-    head = np.asarray([len(a), limit, rng_seed], dtype=np.int64).tobytes()
-    key = hashlib.blake2b(head + m.tobytes(), digest_size=16).digest()
-    if key in _memo:
-        _memo.move_to_end(key)
-        found = _memo[key]
-    else:
-        found = _search(m, len(a), limit, np.random.default_rng(rng_seed))
-        _memo[key] = found
-        if len(_memo) > MEMO:
-            _memo.popitem(last=False)
+    found = _search(m, len(a), limit, np.random.default_rng(rng_seed))
     if found is None:
         return a, b
     cut = found.index(z)
@@ -145,12 +134,18 @@ def _search(m: np.ndarray, na: int, limit: int, rng: np.random.Generator) -> tup
     best, best_len = q, _length(m, q)
     inner = q.size - 2  # the tasks and Z
     idle = 0
-    for _ in range(KICKS):
+    for kick in range(min(max(WORK // n, KICKS[0]), KICKS[1])):
         if idle >= limit:
             break
         idle += 1
-        if inner >= _BRIDGE:  # double bridge: A B C D -> A C B D
-            i, j, k = (int(x) for x in np.sort(rng.choice(np.arange(2, inner + 1), size=3, replace=False)))
+        if inner >= _BRIDGE:  # double bridge: A B C D -> A C B D (every other one cut at Z: a handover)
+            cuts = np.arange(2, inner + 1)
+            if kick % 2:
+                at = min(max(int(np.flatnonzero(best == z)[0]) + int(rng.integers(2)), 2), inner)
+                cuts = np.r_[at, rng.choice(cuts[cuts != at], size=2, replace=False)]
+            else:
+                cuts = rng.choice(cuts, size=3, replace=False)
+            i, j, k = (int(x) for x in np.sort(cuts))
             new = np.concatenate((best[:i], best[j:k], best[i:j], best[k:]))
             new = descend(m, new, [(int(new[x - 1]), int(new[x])) for x in (i, i + k - j, k)])
         elif inner >= 3:  # few tasks (few double bridges): a random restart
