@@ -24,8 +24,8 @@ nothing shorter, or after ``WORK // n`` kicks for n tasks (within
 split does not grow with the routes beyond the descents' O(n) a move.  Every
 other kick cuts the path at Z (a segment handed to the other rover).
 The first descent starts from the edges where the routes meet
-(:func:`_boundary`), not from every edge: each route is already a local
-optimum of its own.
+(:func:`_boundary`), not from every edge: each route comes from its own
+rover's scheduler, so what a pair adds lies where the two meet.
 
 Deterministic: the kicks come from a generator seeded by the routes
 themselves, so the same two routes give the same split, wherever computed.

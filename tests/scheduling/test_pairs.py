@@ -10,8 +10,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from marsmarket.problem import Problem, Rover, Task
+from marsmarket.scheduling import pairs
 from marsmarket.scheduling.atlas import Atlas
-from marsmarket.scheduling.pairs import pair_split
+from marsmarket.scheduling.pairs import neighbours, pair_split
 from marsmarket.scheduling.scheduler import InsertionScheduler, SchedulerSpec, make_scheduler
 
 
@@ -109,3 +110,52 @@ def test_a_lone_task_goes_to_the_rover_it_is_nearer() -> None:
     """One task held by the far rover moves to the near one (the descent tries both sides of the free node)."""
     p = _field([(9.0, 0.0)], (0.0, 0.0), (10.0, 0.0))
     assert pair_split(p.start_dist[0], p.start_dist[1], p.dist, [0], []) == ([], [0])
+
+
+def test_routes_far_apart_are_not_neighbours_and_near_ones_are() -> None:
+    """Two routes whose nodes stay farther apart than every edge of both are not neighbours; bring one task of
+    the other within reach (or an idle rover next to the route) and they are."""
+    left = [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]
+    right = [(100.0, 0.0), (101.0, 0.0), (102.0, 0.0)]
+    p = _field(left + right, (-1.0, 0.0), (103.0, 0.0))
+    assert not neighbours(p.start_dist[0], p.start_dist[1], p.dist, [0, 1, 2], [5, 4, 3])
+    near = _field([*left, (3.0, 0.0), (101.0, 0.0), (102.0, 0.0)], (-1.0, 0.0), (103.0, 0.0))
+    assert neighbours(near.start_dist[0], near.start_dist[1], near.dist, [0, 1, 2], [5, 4, 3])
+    assert neighbours(p.start_dist[0], p.start_dist[1], p.dist, [0, 1, 2, 3, 4, 5], [])  # idle at the far end
+    idle_far = _field(left, (-1.0, 0.0), (500.0, 0.0))
+    assert not neighbours(idle_far.start_dist[0], idle_far.start_dist[1], idle_far.dist, [0, 1, 2], [])
+    assert not neighbours(p.start_dist[0], p.start_dist[1], p.dist, [], [])
+
+
+def test_a_split_kicks_at_most_its_work_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    """However long the routes and however patient the search, a split runs at most WORK // n kicks (within
+    KICKS) after its first descent: one descent each."""
+    rng = np.random.default_rng(3)
+    real, calls = pairs.descend, list[int]()
+
+    def counting(m: np.ndarray, q: np.ndarray, dirty: list[tuple[int, int]] | None) -> np.ndarray:
+        calls.append(1)
+        return real(m, q, dirty)
+
+    monkeypatch.setattr(pairs, "descend", counting)
+    for n, patience in ((30, 10_000), (120, 10_000), (12, 3)):
+        pts = [(float(x), float(y)) for x, y in rng.uniform(0, 100, (n, 2))]
+        p = _field(pts, (0.0, 0.0), (100.0, 100.0))
+        calls.clear()
+        pair_split(p.start_dist[0], p.start_dist[1], p.dist, list(range(n // 2)), list(range(n // 2, n)), patience)
+        cap = min(max(pairs.WORK // n, pairs.KICKS[0]), pairs.KICKS[1], patience if patience < 10_000 else n**3)
+        assert 1 <= len(calls) <= 1 + cap
+
+
+def test_the_first_descent_finds_a_handover_where_the_routes_meet() -> None:
+    """Two long routes that meet at one end: a task of one sitting between two of the other's moves across
+    (found from the boundary's edges, with no kick)."""
+    a_pts = [(float(x), 0.0) for x in range(1, 40)]
+    b_pts = [(float(x), 5.0) for x in range(60, 100)] + [(40.5, 5.0)]
+    p = _field(a_pts + b_pts, (0.0, 0.0), (100.0, 5.0))
+    na = len(a_pts)
+    route_b = [*range(na + len(b_pts) - 2, na - 1, -1), na + len(b_pts) - 1]  # B at 100 goes left, then 40.5
+    new_a, new_b = pair_split(p.start_dist[0], p.start_dist[1], p.dist, list(range(na)), route_b, patience=0)
+    assert na + len(b_pts) - 1 in new_a  # the lone far task of B joins A's end
+    old = _length(p, 0, list(range(na))) + _length(p, 1, route_b)
+    assert _length(p, 0, new_a) + _length(p, 1, new_b) < old - 1.0

@@ -5,14 +5,18 @@ from __future__ import annotations
 from collections import Counter
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
 from marsmarket.problem import Problem, Rover, Task
+from marsmarket.scheduling import routes
 from marsmarket.scheduling.routes import (
     _SIGNS,
     _apply,
+    _build_gap_moves,
     _gap_moves,
+    _Path,
     all_edges,
     descend,
     edges_at,
@@ -177,3 +181,37 @@ def test_gap_moves_are_every_move_at_the_gap_with_its_gain() -> None:
                 assert np.isclose(gains[a], before - m[new[:-1], new[1:]].sum())
                 made["2-opt" if desc[0, a] == 0 else "or-opt", tuple(new.tolist())] += 1
             assert made == _moves_at_gap(q.tolist(), g)
+
+
+def test_sliced_gap_moves_are_the_tables_moves_in_the_same_order() -> None:
+    """A long path's moves (read by slices, :class:`_Path`) are the table's, column by column: the same move and
+    the same gain (to rounding), for paths of 2-9 tasks at every gap and of 65-140 tasks at sampled gaps, with a
+    zero-distance node and the asymmetric start and end of an extended matrix."""
+    rng = np.random.default_rng(5)
+    for k in [*range(2, 10), 65, 90, 140]:
+        p = _problem(k, k)
+        m = extended_matrix(p.start_dist[0], p.dist, range(k))
+        if k % 3 == 0:
+            m[1, :k] = m[:k, 1] = 0.0  # a free node, as a pair's Z
+        q = np.r_[k, rng.permutation(k), k + 1]
+        path = _Path(m, q)
+        for g in range(k + 1) if k < 10 else rng.integers(0, k + 1, 12).tolist():
+            rows, cols, desc = _build_gap_moves(k, g)
+            gains, blocks = path.gains(g)
+            assert np.allclose(gains, _SIGNS @ m[q[rows], q[cols]], rtol=0.0, atol=1e-9)
+            assert [path.move(g, a, blocks) for a in range(gains.size)] == [tuple(c) for c in desc.T.tolist()]
+
+
+@given(st.integers(0, 10_000), st.integers(65, 110))
+def test_a_long_path_descends_as_its_tables_would(seed: int, k: int) -> None:
+    """On a path longer than the tabled ones the descent (sliced moves) keeps every task, never lengthens the
+    path and ends on the very path the table-driven descent reaches."""
+    p = _problem(seed, k)
+    m = extended_matrix(p.start_dist[0], p.dist, range(k))
+    q = np.r_[k, np.random.default_rng(seed).permutation(k), k + 1]
+    out = descend(m, q, None)
+    assert sorted(out[1:-1].tolist()) == list(range(k))
+    assert m[out[:-1], out[1:]].sum() <= m[q[:-1], q[1:]].sum() + 1e-9
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(routes, "_TABLED", 10**6)
+        assert np.array_equal(descend(m, q, None), out)
