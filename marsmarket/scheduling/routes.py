@@ -14,7 +14,11 @@ in numpy (O(k) moves per edge, instead of O(k^2) per pass and a restart
 after every move), and every improving move applied marks its own new edges
 dirty.  Started with every edge dirty it is an ordinary full local search.
 Only strictly improving moves are taken, so the route never gets longer.
-Distances are symmetric (a reversed segment keeps its length).
+Distances are symmetric (a reversed segment keeps its length).  A gap's
+moves come from a cached table on a path of at most 64 tasks and, on a
+longer one (a pair contract's joined routes), by slices of the matrix along
+the path (:class:`_Path`): the same moves in the same order, without a
+table per gap to rebuild.
 """
 
 from __future__ import annotations
@@ -260,7 +264,12 @@ class _Layout:
     def __init__(self, k: int, g: int) -> None:
         lengths = range(1, min(_MAX_SEG, k - 1) + 1)
         offsets = dict(zip(lengths, np.cumsum([0, *(k - n + 1 for n in lengths)]).tolist(), strict=False))
-        heads, tails, rems, far_heads, far_tails, far_rems = [], [], [], [], [], []
+        heads: list[int] = []
+        tails: list[int] = []
+        rems: list[int] = []
+        far_heads: list[np.ndarray] = []
+        far_tails: list[np.ndarray] = []
+        far_rems: list[np.ndarray] = []
         self.slices: list[tuple[int, int, int, int, int]] = []
         blocks: list[_Block] = [(max(0, k - g - 1), 0, -1, 0, 0, 0, None), (max(0, g - 1), 0, 1, 0, 0, 0, None)]
         done = 0
