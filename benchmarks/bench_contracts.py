@@ -7,6 +7,8 @@ A script that measures and prints (never a test).  Usage::
     python benchmarks/bench_contracts.py --large            # also 200 x 10, 3 seeds
     python benchmarks/bench_contracts.py --variants paper,swap,all --skip-faults --skip-tiny
     python benchmarks/bench_contracts.py --skip-quality --skip-faults --skip-tiny --neighbourhoods 10
+    python benchmarks/bench_contracts.py --variants paper,pair --mapas 1 --modes otnorm --per-field \
+        --optima optima.json --skip-faults --skip-tiny   # each field's gap; proven optima cached in the file
 
 Variants: ``paper`` (the paper's clearing and single-task contracts),
 ``combinatorial`` (OpTrader winner determination over bundle bids),

@@ -4,7 +4,8 @@ A script that measures and prints (never a test).  Usage::
 
     python benchmarks/bench_scale.py                          # everything, default sizes
     python benchmarks/bench_scale.py --sizes 50x6,200x10 --seeds 3
-    python benchmarks/bench_scale.py --sections market        # wall time, peak RSS, growth exponent
+    python benchmarks/bench_scale.py --sections market        # wall time, CPU, peak RSS, growth exponent
+    python benchmarks/bench_scale.py --sections market --contracts pair,single   # the pair market, then the default
     python benchmarks/bench_scale.py --sections table --sizes 500x20
     python benchmarks/bench_scale.py --sections trace --trace-size 500x20 --trace-seconds 300
 
