@@ -14,7 +14,11 @@ in numpy (O(k) moves per edge, instead of O(k^2) per pass and a restart
 after every move), and every improving move applied marks its own new edges
 dirty.  Started with every edge dirty it is an ordinary full local search.
 Only strictly improving moves are taken, so the route never gets longer.
-Distances are symmetric (a reversed segment keeps its length).
+Distances are symmetric (a reversed segment keeps its length).  A gap's
+moves come from a cached table on a path of at most 64 tasks and, on a
+longer one (a pair contract's joined routes), by slices of the matrix along
+the path (:class:`_Path`): the same moves in the same order, without a
+table per gap to rebuild.
 
 Under windows, a shift or a capacity the search is given a feasibility test
 of a whole path: at each dirty edge the improving moves are tried best
@@ -103,6 +107,11 @@ def extended_matrix(
     return m
 
 
+#: A move: ``(0, i, j, 0, 0)`` reverses q[i..j] (2-opt); ``(1, i, L, h, reversed)`` moves the segment q[i..i+L-1]
+#: into gap h (or-opt).
+Move = tuple[int, int, int, int, int]
+
+
 _SIGNS = np.array([1.0, 1.0, -1.0, -1.0, -1.0, 1.0])
 
 
@@ -155,37 +164,173 @@ def _build_gap_moves(k: int, g: int) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return np.concatenate(rows, axis=1), np.concatenate(cols, axis=1), np.concatenate(desc, axis=1)
 
 
-_cached_gap_moves = lru_cache(maxsize=2048)(_build_gap_moves)
-
-
-def _gap_moves(k: int, g: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    # short paths recur all the time (and their tables are small): keep them
-    return _cached_gap_moves(k, g) if k <= 64 else _build_gap_moves(k, g)
+#: Paths of at most this many tasks read their moves from cached tables (a lookup, one gather and a product:
+#: cheaper than :class:`_Path`'s slices on a short path); longer ones from :class:`_Path` (no table, nothing
+#: cached: a table of a long path is large and its gaps rarely recur).
+_TABLED = 64
+_gap_moves = lru_cache(maxsize=2048)(_build_gap_moves)
 
 
 #: A test of a whole extended path (the rover, the route, the end): whether its schedule is feasible.
 Feasible = Callable[[np.ndarray], bool]
 
 
-def _best(m: np.ndarray, q: np.ndarray, g: int, feasible: Feasible | None) -> np.ndarray | None:
-    """Descriptor of the best improving (and, given ``feasible``, feasible) move at gap ``g``, or ``None``."""
+def _first(q: np.ndarray, gains: np.ndarray, move: Callable[[int], Move], feasible: Feasible | None) -> Move | None:
+    """The best improving move of ``gains`` (``move``: column -> move) or, given ``feasible``, the best of those
+    whose path it accepts; ``None`` if there is none."""
+    if feasible is None:
+        a = int(gains.argmax())
+        return move(a) if gains[a] > _TOL else None
+    better = np.flatnonzero(gains > _TOL)
+    for a in better[np.argsort(-gains[better], kind="stable")].tolist():
+        candidate = move(a)
+        if feasible(_apply(q, candidate)[0]):
+            return candidate
+    return None
+
+
+def _best(m: np.ndarray, q: np.ndarray, g: int, feasible: Feasible | None = None) -> Move | None:
+    """The best improving (and, given ``feasible``, feasible) move at gap ``g`` of a short path (its cached
+    table), or ``None``."""
     rows, cols, desc = _gap_moves(q.size - 2, g)
     if rows.shape[1] == 0:
         return None
     gains = _SIGNS @ m.ravel().take(q.take(rows) * m.shape[1] + q.take(cols))  # m[q[rows], q[cols]], 2x faster
-    if feasible is None:
-        a = int(gains.argmax())
-        return desc[:, a] if gains[a] > _TOL else None
-    better = np.flatnonzero(gains > _TOL)
-    for a in better[np.argsort(-gains[better], kind="stable")].tolist():
-        if feasible(_apply(q, desc[:, a])[0]):
-            return desc[:, a]
-    return None
+
+    def move(a: int) -> Move:
+        kind, i, j, h, rev = (int(x) for x in desc[:, a])
+        return (kind, i, j, h, rev)
+
+    return _first(q, gains, move, feasible)
 
 
-def _apply(q: np.ndarray, move: np.ndarray) -> tuple[np.ndarray, list[tuple[int, int]]]:
+class _Path:
+    """An extended path ``q`` over ``m`` with what every gap's moves read: each edge's length and, per segment
+    length L, what removing the segment starting at each position saves (``(d(p, s0) + d(s1, n)) - d(p, n)``).
+
+    A move's gain is the length of the three edges it removes minus the three it creates (or-opt: segment
+    q[i..i+L-1] into gap h, maybe reversed), or of two and two (2-opt: reverse q[i..j]), summed as
+    ``((removed + removed) - created - created) + (kept - created)``.  Every term is read straight from ``m``
+    by path position (slices and O(k) gathers; no per-gap tables, nothing cached), so a gap costs O(k) at any
+    length.  The moves of a gap, in order: 2-opt with the gap as its left gap (j ascending) and as its right
+    gap (i ascending), then per L = 1..3 and direction the segments touching the gap into every gap away from
+    them (segment-major), then every other segment into the gap; the first best wins.
+    """
+
+    def __init__(self, m: np.ndarray, q: np.ndarray) -> None:
+        self.m = m
+        self.set(q)
+
+    def set(self, q: np.ndarray) -> None:
+        """Take ``q`` as the path."""
+        m, k = self.m, q.size - 2
+        self.q, self.k = q, k
+        self.edge = m[q[:-1], q[1:]]  # edge[x] = m[q[x], q[x + 1]], x = 0..k
+        # removing the segment q[i..i+L-1], i = 1..k-L+1, at _layout's offset of L plus i - 1
+        lengths = range(1, min(_MAX_SEG, k - 1) + 1)
+        self.rem = np.concatenate(
+            [(self.edge[: k - n + 1] + self.edge[n:]) - m[q[: k - n + 1], q[n + 1 :]] for n in lengths]
+        )
+
+    def gains(self, g: int) -> tuple[np.ndarray, tuple[_Block, ...]]:
+        """The gains of every move at gap ``g``, and the blocks they come in."""
+        m, q, k, edge, rem = self.m, self.q, self.k, self.edge, self.rem
+        lay = _layout(k, g)
+        here = edge[g]
+        row_g, col_h = m[q[g], q], m[q, q[g + 1]]  # m[q[g], q[x]] and m[q[x], q[g + 1]] by position x
+        into = m[q[: k + 1, None], q[lay.heads][None, :]].T  # touching segment r into gap h: m[q[h], head]
+        out = m[q[lay.tails][:, None], q[None, 1:]]  # ... and m[tail, q[h + 1]]
+        touching = (rem[lay.rems][:, None] - into) + (edge[None, :] - out)
+        every = (rem[lay.far_rems] - row_g[lay.far_heads]) + (here - col_h[lay.far_tails])  # others into g
+        parts = [
+            ((here + edge[g + 2 : k + 1]) - row_g[g + 2 : k + 1]) - m[q[g + 1], q[g + 3 : k + 2]],  # 2-opt, i = g+1
+            ((edge[: max(0, g - 1)] + here) - m[q[: max(0, g - 1)], q[g]]) - col_h[1:g],  # 2-opt, j = g
+        ]
+        for r, cut, resume, f0, f1 in lay.slices:
+            if r >= 0:
+                parts += [touching[r, :cut], touching[r, resume:]]
+            else:
+                parts.append(every[f0:f1])
+        return np.concatenate(parts), lay.blocks
+
+    def best(self, g: int, feasible: Feasible | None = None) -> Move | None:
+        """The best improving (and, given ``feasible``, feasible) move at gap ``g``, or ``None``."""
+        gains, blocks = self.gains(g)
+        if gains.size == 0:
+            return None
+        return _first(self.q, gains, lambda a: self.move(g, a, blocks), feasible)
+
+    @staticmethod
+    def move(g: int, a: int, blocks: tuple[_Block, ...]) -> Move:
+        """The move at column ``a`` of gap ``g``'s gains."""
+        for size, kind, i, length, h, rev, far in blocks:
+            if a >= size:
+                a -= size
+            elif kind == 0:  # 2-opt: i fixed (j = h + a) or j fixed (i = i + a)
+                return (0, g + 1, g + 2 + a, 0, 0) if i < 0 else (0, 1 + a, g, 0, 0)
+            elif far is None:  # the touching segment at i into gap h + a
+                return (1, i, length, h + a, rev)
+            else:  # another segment into g
+                return (1, int(far[a]), length, g, rev)
+        raise IndexError(a)
+
+
+#: A block of a gap's gains: (size, kind 0 = 2-opt / 1 = or-opt, segment start (2-opt: -1 with i = g+1, else
+#: j = g), L, first gap, reversed, the segments' starts if they go into the gap).
+_Block = tuple[int, int, int, int, int, int, "np.ndarray | None"]
+
+
+class _Layout:
+    """Which positions a gap's moves read (see :class:`_Path`), for paths of k tasks: per touching segment its
+    head, tail and removal index, per other segment the same, how the gains are cut into the moves' order,
+    and the blocks the moves come in."""
+
+    def __init__(self, k: int, g: int) -> None:
+        lengths = range(1, min(_MAX_SEG, k - 1) + 1)
+        offsets = dict(zip(lengths, np.cumsum([0, *(k - n + 1 for n in lengths)]).tolist(), strict=False))
+        heads: list[int] = []
+        tails: list[int] = []
+        rems: list[int] = []
+        far_heads: list[np.ndarray] = []
+        far_tails: list[np.ndarray] = []
+        far_rems: list[np.ndarray] = []
+        self.slices: list[tuple[int, int, int, int, int]] = []
+        blocks: list[_Block] = [(max(0, k - g - 1), 0, -1, 0, 0, 0, None), (max(0, g - 1), 0, 1, 0, 0, 0, None)]
+        done = 0
+        for n in lengths:
+            lo, hi = max(1, g - n + 1), min(g + 1, k - n + 1)
+            near = list(range(lo, hi + 1))
+            far = (
+                np.concatenate((np.arange(1, lo), np.arange(hi + 1, k - n + 2)))
+                if lo <= hi
+                else np.arange(1, k - n + 2)
+            )
+            for rev in (0, 1) if n > 1 else (0,):
+                for si in near:
+                    self.slices.append((len(heads), si - 1, si + n, 0, 0))
+                    heads.append(si + n - 1 if rev else si)
+                    tails.append(si if rev else si + n - 1)
+                    rems.append(offsets[n] + si - 1)
+                    blocks += [(si - 1, 1, si, n, 0, rev, None), (k + 1 - si - n, 1, si, n, si + n, rev, None)]
+                self.slices.append((-1, 0, 0, done, done + far.size))
+                done += far.size
+                far_heads.append(far + n - 1 if rev else far)
+                far_tails.append(far if rev else far + n - 1)
+                far_rems.append(offsets[n] + far - 1)
+                blocks.append((far.size, 1, 0, n, g, rev, far))
+        self.heads, self.tails, self.rems = (np.asarray(x, dtype=np.intp) for x in (heads, tails, rems))
+        self.far_heads, self.far_tails, self.far_rems = (
+            np.concatenate(x) if x else np.zeros(0, dtype=np.intp) for x in (far_heads, far_tails, far_rems)
+        )
+        self.blocks = tuple(blocks)
+
+
+_layout = lru_cache(maxsize=512)(_Layout)
+
+
+def _apply(q: np.ndarray, move: Move) -> tuple[np.ndarray, list[tuple[int, int]]]:
     """Apply a move; return the new path and the edges it created."""
-    kind, i, a, h, rev = (int(x) for x in move)
+    kind, i, a, h, rev = move
     if kind == 0:
         j = a
         q = q.copy()
@@ -219,15 +364,19 @@ def descend(
         dirty = all_edges(q)[::-1]  # popped from the end: start at the rover
     pos = np.empty(int(q.max()) + 1, dtype=np.intp)  # node ids need not be 0..k+1 (a subset of a matrix)
     pos[q] = np.arange(q.size)
+    path = _Path(m, q) if q.size - 2 > _TABLED else None
     while dirty:
         u, v = dirty.pop()
         pu, pv = pos[u], pos[v]
         if abs(pu - pv) != 1:
             continue
-        move = _best(m, q, int(min(pu, pv)), feasible)
+        g = int(min(pu, pv))
+        move = path.best(g, feasible) if path is not None else _best(m, q, g, feasible)
         if move is None:
             continue
         q, created = _apply(q, move)
+        if path is not None:
+            path.set(q)
         pos[q] = np.arange(q.size)
         dirty.append((u, v))  # it may survive the move (carried in a segment): look again
         dirty.extend(created)
