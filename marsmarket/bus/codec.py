@@ -41,25 +41,47 @@ class CodecError(ValueError):
     """A payload that is not a well-formed message of a known type and schema."""
 
 
+_PLAIN = (str, int, float, bool, type(None))
+#: Per dataclass type: the names of the fields that go on the wire (None: not a dataclass); filled on first use.
+_WIRE_FIELDS: dict[type, tuple[str, ...] | None] = {}
+
+
+def _wire_fields(cls: type) -> tuple[str, ...] | None:
+    names = _WIRE_FIELDS.get(cls, ())
+    if names == ():
+        if dataclasses.is_dataclass(cls):
+            skip = _RUNTIME.get(cls.__name__, set())
+            names = tuple(f.name for f in dataclasses.fields(cls) if f.name not in skip)
+        else:
+            names = None
+        _WIRE_FIELDS[cls] = names
+    return names
+
+
 def _encode(value: Any) -> Any:
+    cls = type(value)
+    if cls in _PLAIN:
+        if cls is float and not math.isfinite(value):
+            return {"__float__": repr(value)}
+        return value
+    if cls is tuple or cls is list:
+        return [_encode(v) for v in value]
     if isinstance(value, enum.Enum):
-        return {"__enum__": type(value).__name__, "value": value.value}
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        name = type(value).__name__
-        skip = _RUNTIME.get(name, set())
-        body = {f.name: _encode(getattr(value, f.name)) for f in dataclasses.fields(value) if f.name not in skip}
-        return {"__type__": name, "fields": body}
+        return {"__enum__": cls.__name__, "value": value.value}
+    names = _wire_fields(cls)
+    if names is not None:
+        return {"__type__": cls.__name__, "fields": {n: _encode(getattr(value, n)) for n in names}}
     if isinstance(value, tuple) and hasattr(value, "_fields"):  # a NamedTuple (a pose on a port link)
-        return {"__named__": type(value).__name__, "items": [_encode(v) for v in value]}
+        return {"__named__": cls.__name__, "items": [_encode(v) for v in value]}
     if isinstance(value, (tuple, list)):
         return [_encode(v) for v in value]
     if isinstance(value, frozenset):  # a rover's instruments: sorted, one spelling for one set
         return sorted(_encode(v) for v in value)
     if isinstance(value, float) and not math.isfinite(value):
         return {"__float__": repr(value)}
-    if value is None or isinstance(value, (str, int, float, bool)):
+    if isinstance(value, (str, int, float, bool)):
         return value
-    raise CodecError(f"cannot encode a {type(value).__name__}")
+    raise CodecError(f"cannot encode a {cls.__name__}")
 
 
 class JsonCodec:
@@ -123,8 +145,8 @@ class JsonCodec:
         cls = self.types.get(name) if isinstance(name, str) else None
         if cls is None or not dataclasses.is_dataclass(cls) or not isinstance(body, dict):
             raise CodecError(f"unknown message type {name!r}")
-        names = {f.name for f in dataclasses.fields(cls) if f.init}
-        if not set(body) <= names:
+        names = _init_fields(cls)
+        if not names.issuperset(body):
             raise CodecError(f"{name}: unknown fields {sorted(set(body) - names)}")
         kwargs = {k: self._value(v, depth + 1) for k, v in body.items()}
         try:
@@ -162,6 +184,17 @@ class JsonCodec:
                 return float(v["__float__"])
             raise CodecError("unknown object")
         return v
+
+
+_INIT_FIELDS: dict[type, frozenset[str]] = {}
+
+
+def _init_fields(cls: type) -> frozenset[str]:
+    """The names a dataclass's constructor takes (cached per type)."""
+    names = _INIT_FIELDS.get(cls)
+    if names is None:
+        names = _INIT_FIELDS[cls] = frozenset(f.name for f in dataclasses.fields(cls) if f.init)
+    return names
 
 
 def _listify(obj: Any) -> Any:

@@ -12,6 +12,12 @@ per wall-clock second; 1 is real time).  Processes on one host, or on hosts
 whose clocks are synchronised (NTP), therefore read the same ``now``, which
 the market's deadlines need (a bidder compares the auctioneer's deadline
 with its own clock).
+
+An idle loop sleeps: it waits on a condition until its earliest timer is
+due or another thread posts work (or :meth:`WallClock.stop`), never waking
+to poll.  Work that must follow a callback (a transport sending what the
+callback queued, in one batch) is deferred (:meth:`WallClock.defer`) to run
+right after it.
 """
 
 from __future__ import annotations
@@ -37,9 +43,9 @@ class WallClock:
         Unix time (s) at which mission time is 0 (default: now).
     scale
         Mission seconds per wall-clock second (> 0).
-    max_sleep
-        Longest wait (wall seconds) between two wake-ups of the loop (the
-        ``until`` condition of :meth:`run` is checked at every wake-up).
+
+    The ``until`` condition of :meth:`run` is checked after every callback
+    (only a callback can change what it reads) and when the loop wakes.
 
     Examples
     --------
@@ -51,20 +57,24 @@ class WallClock:
     True
     >>> out
     ['posted', 'timer']
+    >>> clock.post(lambda: (out.append("work"), clock.defer(lambda: out.append("after"))))
+    >>> clock.run(until=lambda: len(out) == 4, timeout=5.0), out[2:]
+    (True, ['work', 'after'])
     """
 
-    def __init__(self, epoch: float | None = None, scale: float = 1.0, max_sleep: float = 0.1) -> None:
+    def __init__(self, epoch: float | None = None, scale: float = 1.0) -> None:
         number(scale, "scale", low=0.0, low_open=True, high=1e6)
-        number(max_sleep, "max_sleep", low=0.0, low_open=True, high=60.0)
         self.epoch = time.time() if epoch is None else float(epoch)
         self.scale = float(scale)
-        self.max_sleep = float(max_sleep)
         self._heap: list[tuple[float, int, Callable[[], None]]] = []
         self._posted: deque[Callable[[], None]] = deque()
+        self._deferred: list[Callable[[], None]] = []
+        self._in_callback = False
         self._seq = itertools.count()
         self._cv = threading.Condition()
         self._stop = False
         self.ran = 0
+        self.wakeups = 0  # times the loop woke from a wait (a timer due, work posted, a stop, the timeout)
 
     @property
     def now(self) -> float:
@@ -91,6 +101,15 @@ class WallClock:
             self._posted.append(callback)
             self._cv.notify()
 
+    def defer(self, callback: Callable[[], None]) -> None:
+        """Run ``callback`` right after the callback now running on the loop (at once when none is).
+
+        For the loop's own thread: a transport queues what a callback sends and flushes it after it."""
+        if self._in_callback:
+            self._deferred.append(callback)
+        else:
+            callback()
+
     def stop(self) -> None:
         """Make :meth:`run` return after the callback it is running (thread-safe)."""
         with self._cv:
@@ -102,20 +121,38 @@ class WallClock:
         with self._cv:
             return len(self._heap) + len(self._posted)
 
-    def _next(self) -> Callable[[], None] | None:
-        """The next callback due, or None after waiting up to ``max_sleep`` for one."""
+    def _next(self, end: float | None) -> Callable[[], None] | None:
+        """The next callback due, or None after sleeping until a timer is due, work is posted, a stop or ``end``
+        (monotonic) comes, whichever is first."""
         with self._cv:
             now = self.now
             if self._heap and self._heap[0][0] <= now:  # due timers first: a flood of messages cannot starve them
                 return heapq.heappop(self._heap)[2]
             if self._posted:
                 return self._posted.popleft()
-            wait = self.max_sleep
+            if self._stop:
+                return None
+            wait = None if end is None else end - time.monotonic()
             if self._heap:
-                wait = min(wait, (self._heap[0][0] - now) / self.scale)
-            if not self._stop:
-                self._cv.wait(max(wait, 0.0))
+                due = (self._heap[0][0] - now) / self.scale
+                wait = due if wait is None else min(wait, due)
+            self._cv.wait(None if wait is None else max(wait, 0.0))
+            self.wakeups += 1
             return None
+
+    def _call(self, callback: Callable[[], None]) -> None:
+        """Run one callback, then what it deferred."""
+        self.ran += 1
+        self._in_callback = True
+        try:
+            callback()
+            while self._deferred:
+                deferred, self._deferred = self._deferred, []
+                for d in deferred:
+                    d()
+        finally:
+            self._in_callback = False
+            self._deferred.clear()
 
     def run(self, until: Callable[[], bool] | None = None, timeout: float | None = None) -> bool:
         """Run timers and posted work until ``until()`` holds, :meth:`stop`, or ``timeout`` wall seconds.
@@ -129,10 +166,8 @@ class WallClock:
                 return True
             if self._stop:
                 return True
-            mono = time.monotonic()
-            if end is not None and mono >= end:
+            if end is not None and time.monotonic() >= end:
                 return False
-            callback = self._next()
+            callback = self._next(end)
             if callback is not None:
-                self.ran += 1
-                callback()
+                self._call(callback)

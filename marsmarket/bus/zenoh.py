@@ -8,11 +8,17 @@ rover traffic).  Multicast scouting is always off: every endpoint is
 explicit.
 
 A bus name ``n`` is the key expression ``<namespace>/to/<n, percent-escaped>``;
-:meth:`ZenohBus.register` declares a subscriber on it, :meth:`ZenohBus.send`
-puts a signed envelope (:mod:`marsmarket.bus.signing`) around the codec's
-bytes, in this process's session (:mod:`marsmarket.bus.session`), reliably
-and with ``CongestionControl.BLOCK`` (the default, DROP, would lose auction
-traffic under load).  Zenoh's callbacks run on Zenoh's
+:meth:`ZenohBus.register` declares a subscriber on it.  :meth:`ZenohBus.send`
+queues a message; what one callback of the agent's loop sent leaves together
+right after it (:meth:`~marsmarket.bus.wall.WallClock.defer`,
+:meth:`ZenohBus.flush`): the ``before_flush`` hook runs once (a rover's
+journal is written then, once per batch rather than once per message), each
+message object is encoded once however many peers it goes to (a call for
+bids), and each message is put as a signed envelope
+(:mod:`marsmarket.bus.signing`) in this process's session
+(:mod:`marsmarket.bus.session`), reliably and with
+``CongestionControl.BLOCK`` (the default, DROP, would lose auction traffic
+under load).  Zenoh's callbacks run on Zenoh's
 threads and only :meth:`~marsmarket.bus.wall.WallClock.post` the bytes to
 the agent's loop, where the envelope is verified, checked against the
 session, decoded and handed to the agent: an agent is never entered from two
@@ -224,7 +230,9 @@ class ZenohBus:
     namespace
         Key-expression prefix of the team.
     observer
-        Hears every send (before the bytes leave: a journal is written then) and delivery.
+        Hears every send (when it is queued) and delivery.
+    before_flush
+        Called with the queued messages before a batch leaves (a journal is written then).
     """
 
     def __init__(
@@ -238,6 +246,7 @@ class ZenohBus:
         owner: Callable[[str], str] = lambda name: name,
         namespace: str = "marsmarket",
         observer: BusObserver | None = None,
+        before_flush: Callable[[list[Envelope]], None] | None = None,
     ) -> None:
         self.session = session
         self.clock = clock
@@ -248,6 +257,8 @@ class ZenohBus:
         self.owner = owner
         self.namespace = namespace
         self.observer = observer or BusObserver()
+        self.before_flush = before_flush
+        self._queue: list[Envelope] = []
         self.latency = LatencySample(seed=zlib.crc32(signer.identity.encode()))
         self._subs: dict[str, Any] = {}
         self._pubs: dict[str, Any] = {}
@@ -276,24 +287,42 @@ class ZenohBus:
         self._subs[name] = self.session.declare_subscriber(self.key(name), arrive)
 
     def send(self, sender: str, recipient: str, message: Any) -> None:
-        """Encode, sign and put ``message`` (reliable, blocking under congestion)."""
+        """Queue ``message``: it leaves with the others of this callback of the loop (:meth:`flush`)."""
         if self.closed:
             return
-        payload = self.codec.encode(message)
         self._seq += 1
         now = self.clock.now
-        self.observer.on_send(Envelope(self._seq, sender, recipient, message, now, now))
-        data = self.signer.seal(sender, recipient, payload, time.time())
-        pub = self._pubs.get(recipient)
-        if pub is None:
-            pub = self._pubs[recipient] = self.session.declare_publisher(
-                self.key(recipient),
-                congestion_control=zenoh.CongestionControl.BLOCK,
-                reliability=zenoh.Reliability.RELIABLE,
-            )
-        pub.put(data)
-        self.counts["sent"] += 1
-        self.bytes_sent += len(data)
+        env = Envelope(self._seq, sender, recipient, message, now, now)
+        self.observer.on_send(env)
+        self._queue.append(env)
+        if len(self._queue) == 1:
+            self.clock.defer(self.flush)
+
+    def flush(self) -> None:
+        """Encode (once per message object), sign and put every queued message, in order (reliable, blocking
+        under congestion); ``before_flush`` first."""
+        batch, self._queue = self._queue, []
+        if not batch or self.closed:
+            return
+        if self.before_flush is not None:
+            self.before_flush(batch)
+        encoded: dict[int, bytes] = {}  # the batch holds every message: an id is not reused meanwhile
+        wall = time.time()
+        for env in batch:
+            payload = encoded.get(id(env.message))
+            if payload is None:
+                payload = encoded[id(env.message)] = self.codec.encode(env.message)
+            data = self.signer.seal(env.sender, env.recipient, payload, wall)
+            pub = self._pubs.get(env.recipient)
+            if pub is None:
+                pub = self._pubs[env.recipient] = self.session.declare_publisher(
+                    self.key(env.recipient),
+                    congestion_control=zenoh.CongestionControl.BLOCK,
+                    reliability=zenoh.Reliability.RELIABLE,
+                )
+            pub.put(data)
+            self.bytes_sent += len(data)
+        self.counts["sent"] += len(batch)
 
     # ------------------------------------------------------------ delivery (on the loop)
     def _arrive(self, name: str, data: bytes, received: float) -> None:
@@ -355,7 +384,8 @@ class ZenohBus:
         return sum(s[r] for r in DROP_REASONS) + s["misaddressed"] + s["undecodable"]
 
     def close(self) -> None:
-        """Stop sending and receiving (the session is closed by its owner)."""
+        """Send what is queued, then stop sending and receiving (the session is closed by its owner)."""
+        self.flush()
         self.closed = True
         for sub in self._subs.values():
             with contextlib.suppress(zenoh.ZError):  # already gone with the session

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import os
+import select
 import signal
 import subprocess
 import threading
@@ -89,6 +90,7 @@ class Child:
         self.popen = subprocess.Popen(list(argv), preexec_fn=_die_with_parent, start_new_session=True,
                                       stderr=subprocess.PIPE, **popen)  # fmt: skip
         self.pid = self.popen.pid
+        self.pidfd: int | None = os.pidfd_open(self.pid)  # readable once it exits (a wait that sleeps)
         self.status: int | None = None
         self.rusage: Any = None
         self.paused = False
@@ -111,6 +113,9 @@ class Child:
             return False
         self.status, self.rusage = status, ru
         self.popen.returncode = os.waitstatus_to_exitcode(status)
+        if self.pidfd is not None:
+            os.close(self.pidfd)
+            self.pidfd = None
         return True
 
     def failed(self) -> bool:
@@ -143,12 +148,13 @@ class Child:
                 self.signalled.append(signal.Signals(sig).name)
 
     def wait(self, timeout: float) -> bool:
-        """Wait up to ``timeout`` s for it to exit."""
+        """Wait up to ``timeout`` s for it to exit (asleep on its pidfd meanwhile)."""
         end = time.monotonic() + timeout
         while not self.poll():
-            if time.monotonic() > end:
+            left = end - time.monotonic()
+            if left <= 0 or self.pidfd is None:
                 return False
-            time.sleep(0.01)
+            select.select([self.pidfd], [], [], left)
         return True
 
     def stop(self, grace: float = 2.0) -> None:

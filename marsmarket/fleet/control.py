@@ -114,7 +114,7 @@ class Ready:
 
 @dataclass(frozen=True, slots=True)
 class Status:
-    """A rover process's state, sent every few tenths of a second to the coordinator."""
+    """A rover process's state, sent to the coordinator when it changes and every heartbeat period."""
 
     agent: str
     t: float

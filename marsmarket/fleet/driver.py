@@ -183,9 +183,10 @@ class _Fleet:
             self._attacker.start()
         for r in spec.problem.rovers:
             self.start_rover(r.id)
-        events = os.fdopen(r_fd, "r", buffering=1)
-        self._watch(op, events, pending)
-        events.close()
+        try:
+            self._watch(op, r_fd, pending)
+        finally:
+            os.close(r_fd)
         reader.join(timeout=10.0)
         if self._attacker is not None:
             self._attacker.join(timeout=10.0)
@@ -226,16 +227,33 @@ class _Fleet:
         """Mission time (s), once the OpTrader has fixed the epoch."""
         return None if self.epoch is None or self.scale is None else (time.time() - self.epoch) * self.scale
 
-    def _watch(self, op: Child, events: Any, pending: list[tuple[float, str, Fault]]) -> None:
-        """Follow the OpTrader's events and apply the faults at their mission times until it exits."""
+    def _watch(self, op: Child, events: int, pending: list[tuple[float, str, Fault]]) -> None:
+        """Follow the OpTrader's events and apply the faults at their mission times until it exits.
+
+        Asleep between things to do: it waits on the events pipe and the processes' pidfds (one becomes
+        readable when its process exits) until the next fault is due."""
         deadline = time.monotonic() + self.spec.timeout
+        buffered, open_pipe = b"", True
         while not op.poll():
-            if time.monotonic() > deadline:
+            mono = time.monotonic()
+            if mono > deadline:
                 raise FleetError(f"the run did not finish within {self.spec.timeout:g} s (--timeout)")
-            ready, _, _ = select.select([events], [], [], 0.02)
-            line = events.readline() if ready else ""
-            if line:
-                self._event(json.loads(line), pending)
+            now = self._now()
+            wait = deadline - mono
+            if pending and now is not None and self.scale is not None:
+                wait = min(wait, max(0.0, (pending[0][0] - now) / self.scale))
+            fds = [c.pidfd for c in self.children if c.pidfd is not None] + ([events] if open_pipe else [])
+            ready, _, _ = select.select(fds, [], [], wait)
+            if events in ready:
+                data = os.read(events, 65536)
+                open_pipe = bool(data)  # the OpTrader closed it: it is exiting
+                *lines, buffered = (buffered + data).split(b"\n")
+                for line in lines:
+                    if line.strip():
+                        self._event(json.loads(line), pending)
+            for c in self.children:
+                if c.pidfd is not None and c.pidfd in ready:
+                    c.poll()
             now = self._now()
             if not self.ending:
                 self._check_rovers(op, now)

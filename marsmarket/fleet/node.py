@@ -172,7 +172,7 @@ class Node(BusObserver):
         cfg = session_config(spec.mode, spec.listen, spec.connect, spec.tls)
         self.session = open_session(cfg, spec.connect_timeout)
         self.bus = ZenohBus(self.session, self.clock, self.codec, self.signer, spec.team, OPTRADER, owner=owner,
-                            namespace=spec.namespace, observer=self)  # fmt: skip
+                            namespace=spec.namespace, observer=self, before_flush=self.before_flush)  # fmt: skip
         self.trace: Trace = StreamTrace(events) if events else Trace()
         self.watcher = Watcher(self.clock, self.trace)
         self._tokens: list[Any] = []
@@ -183,13 +183,12 @@ class Node(BusObserver):
         self._tokens.append(self.bus.declare_alive(self.spec.agent))
 
     def on_send(self, env: Envelope) -> None:
-        """Every outgoing message (subclasses journal before it leaves)."""
+        """Every outgoing message, as it is queued."""
         if not env.sender.startswith("ctl/"):
             self.agent_sent += 1
-        self.before_send(env)
 
-    def before_send(self, env: Envelope) -> None:
-        """An outgoing message is about to leave (subclasses)."""
+    def before_flush(self, batch: list[Envelope]) -> None:
+        """The messages one callback sent are about to leave (subclasses journal then)."""
 
     def on_deliver(self, env: Envelope) -> None:
         if not env.recipient.startswith("ctl/"):

@@ -96,6 +96,9 @@ class OpNode(Node):
         self.stopped = "done"
         self.quiet_at: float | None = None
         self._empty_since: float | None = None
+        self._starting = False  # the timer resending Start to the rovers not ready yet is armed
+        self._checking = False  # a check of the run's end is deferred to the end of this callback
+        self._finishing = False  # the reports are being collected
         self.session_id = self.bus.sessions.create()
         self.bus.sessions.on_peer = self._heard
         self.bus.register(control_name(OPTRADER), self._control)
@@ -122,6 +125,7 @@ class OpNode(Node):
         for agent, here in self.presence.changes():
             if here:
                 self.ready.discard(agent)
+                self._starts_due()
             self._event("here" if here else "gone", agent=agent, t=self._t())
 
     def _heard(self, agent: str, generation: int) -> None:
@@ -151,11 +155,13 @@ class OpNode(Node):
             self.presence.joined(who, self.bus.sessions.generation(who), msg.nonce, time.monotonic())
             self._arrivals()
             self.ready.discard(who)  # a rover that asks again (it lost sight of us) is started again
+            self._starts_due()
             self._join(msg)
         elif isinstance(msg, Ready):
             self.ready.add(who)
         elif isinstance(msg, Status) and msg.agent == who:
             self.status[who] = msg
+            self._check_soon()
             fq = self.watcher.first_quiet
             if fq is not None and msg.parked is not None and list(msg.parked) == fq["key"]:
                 self.planned.setdefault(who, msg.holdings)
@@ -190,15 +196,25 @@ class OpNode(Node):
         f = self.file
         return Problem(tuple(rovers), f.tasks, name=f.team, width=f.width, height=f.height)
 
+    def _starts_due(self) -> None:
+        """A present rover may need a Start: (re)arm the timer that sends it until the rover is ready."""
+        if not self._starting and self.phase in ("market", "mission"):
+            self._starting = True
+            self.clock.call_later(0.0, self._send_starts)
+
     def _send_starts(self) -> None:
+        """Send Start to every present rover not ready yet, again every 0.2 s while there is one (only then)."""
+        self._starting = False
         if self.phase not in ("market", "mission"):
             return
         assert self.start_msg is not None
-        for r in self.robots:
-            if r not in self.ready and r in self.presence.present:
-                start = dataclasses.replace(self.start_msg, agent=r, nonce=self.presence.nonce[r])
-                self.bus.send(control_name(OPTRADER), control_name(r), start)
-        self.clock.call_later(0.2 * self.clock.scale, self._send_starts)
+        waiting = [r for r in self.robots if r not in self.ready and r in self.presence.present]
+        for r in waiting:
+            start = dataclasses.replace(self.start_msg, agent=r, nonce=self.presence.nonce[r])
+            self.bus.send(control_name(OPTRADER), control_name(r), start)
+        if waiting:
+            self._starting = True
+            self.clock.call_later(0.2 * self.clock.scale, self._send_starts)
 
     def _let_go(self) -> None:
         """Say :class:`Bye` to every rover process that joined or was welcomed (and has not joined yet)."""
@@ -227,7 +243,7 @@ class OpNode(Node):
         self.phase = "mission" if m.execute else "market"
         self._event("start", epoch=self.clock.epoch, scale=o.scale)
         self._send_starts()
-        self._check()
+        self._tick()
 
     def _live(self) -> list[str]:
         assert self.op is not None
@@ -255,7 +271,30 @@ class OpNode(Node):
                 return False
         return True
 
+    def before_flush(self, batch: list[Envelope]) -> None:
+        """The OpTrader (or this node) sent something: its state changed, the run may have ended."""
+        self._check_soon()
+
+    def _check_soon(self) -> None:
+        """Check the run's end right after this callback (once however many events asked)."""
+        if not self._checking and self.op is not None:
+            self._checking = True
+            self.clock.defer(self._check)
+
+    def _tick(self) -> None:
+        """The checks that time alone decides (a silent rover, a deserted team, the mission's time cap), every
+        heartbeat period; every 0.1 s only while a driver holds a decided run (its file is polled)."""
+        self._check()
+        if self.phase == "done" or self._finishing:
+            return
+        held = self.phase == "finish" and self.options.hold is not None
+        period = 0.1 * self.clock.scale if held else self.options.mission.heartbeat_period
+        self.clock.call_later(period, self._tick)
+
     def _check(self) -> None:
+        self._checking = False
+        if self._finishing:
+            return
         op = self.op
         assert op is not None
         now = self.clock.now
@@ -274,13 +313,11 @@ class OpNode(Node):
             elif now - self.quiet_at > self.options.mission.max_time:
                 self.stopped, self.phase = "time-cap", "finish"
         if self.phase == "finish" and self.options.hold is not None and os.path.exists(self.options.hold):
-            self.clock.call_later(0.1 * self.clock.scale, self._check)  # decided; ends once the driver lets go
-            return
+            return  # decided; ends once the driver lets go (the tick polls its file)
         if self.phase == "finish":
+            self._finishing = True
             self._event("end", t=now, stopped=self.stopped)
             self._finish_round(time.monotonic() + self.options.finish_timeout)
-            return
-        self.clock.call_later(0.1 * self.clock.scale, self._check)
 
     def _deserted(self, now: float) -> bool:
         """No rover is left to act: none is present (its liveliness token) and none is due back, since every

@@ -13,8 +13,9 @@ forwards them, and liveliness tokens, between its clients.
 from __future__ import annotations
 
 import logging
+import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 from marsmarket.bus.zenoh import open_session, session_config
@@ -28,16 +29,18 @@ def run_router(
     listen: Sequence[str],
     tls: str | None = None,
     timeout: float | None = None,
-    stop: Callable[[], bool] | None = None,
+    stop: threading.Event | None = None,
 ) -> dict[str, Any]:
-    """Route for a team on ``listen`` until ``stop()`` holds or ``timeout`` s have passed (or a signal).
+    """Route for a team on ``listen`` until ``stop`` is set or ``timeout`` s have passed (or a signal); asleep
+    meanwhile (Zenoh's threads route).
 
     Returns what it did: the endpoints, how long it routed and why it stopped.
 
     Examples
     --------
     >>> from marsmarket.fleet.driver import free_port
-    >>> out = run_router([f"tcp/127.0.0.1:{free_port()}"], stop=lambda: True)
+    >>> done = threading.Event(); done.set()
+    >>> out = run_router([f"tcp/127.0.0.1:{free_port()}"], stop=done)
     >>> out["stopped"]
     'stop'
     """
@@ -46,11 +49,8 @@ def run_router(
     why = "timeout"
     log.info("routing on %s", ", ".join(listen))
     try:
-        while timeout is None or time.monotonic() - t0 < timeout:
-            if stop is not None and stop():
-                why = "stop"
-                break
-            time.sleep(0.1)
+        if (stop or threading.Event()).wait(timeout):
+            why = "stop"
     finally:
         session.close()
     return {"listen": list(listen), "seconds": time.monotonic() - t0, "stopped": why}

@@ -72,7 +72,7 @@ class RoverOptions:
     journal: str | None = None
     events: str | None = None  # append every trace event to this file as it happens (survives a kill)
     start_timeout: float = 120.0
-    status_period: float = 0.2  # wall seconds between status reports
+    status_period: float = 0.2  # wall seconds between hellos (and Joins) until the OpTrader answers
     bye_timeout: float = 30.0  # wall seconds to wait for the coordinator's Bye after the report
     rejoin_timeout: float = 10.0  # wall seconds the OpTrader may be out of sight (this rover's own session lapsed
     # while it was stopped, say: Zenoh's lease is 10 s) before the rover takes it for gone
@@ -111,6 +111,7 @@ class RoverNode(Node):
         self.reported = False
         self.done = False
         self.status = 0
+        self._said: tuple[Any, ...] | None = None  # the last Status sent, without its time
         self.refused: Refused | None = None
         self.nonce = self.bus.sessions.nonce.hex()
         self.welcome: Welcome | None = None
@@ -238,28 +239,40 @@ class RoverNode(Node):
             self.clock.call_at(0.0, agent.start)
         if self.body is not None:
             self.body.start(max(0.0, now))
-        self._send_status()
+        self._keep_status()
 
-    def before_send(self, env: Envelope) -> None:
-        """Write-ahead: journal the trader's state before any of its messages leaves."""
+    def before_flush(self, batch: list[Envelope]) -> None:
+        """Write-ahead: journal the trader's state (once per batch) before any of its messages leaves; and tell
+        the coordinator the state if the batch changed it."""
         agent = self.agent
-        if agent is None or not agent.alive or env.sender.startswith("ctl/") or self.start is None:
+        if agent is None or not agent.alive or self.start is None or all(e.sender.startswith("ctl/") for e in batch):
             return
         if self.journal is not None:
             pose = agent.pose() if self.body is not None else None
             self.journal.write(Record(self.spec.agent, self.start.epoch, agent.stable(), pose))
+        self._send_status(changed_only=True)
 
-    def _send_status(self) -> None:
+    def _send_status(self, changed_only: bool = False) -> None:
+        """Send this rover's :class:`Status` (with ``changed_only``: only if it says something new)."""
         agent = self.agent
         if agent is None or self.done:
             return
         q = agent.parked
-        st = Status(
-            self.spec.agent, self.clock.now, token_key(q) if q is not None else None, bool(q and q.blocked),
-            len(agent.outbox), agent.holdings() if agent.alive else (), agent.current, agent.alive,
-        )  # fmt: skip
-        self.bus.send(control_name(self.spec.agent), control_name(OPTRADER), st)
-        self.clock.call_later(self.options.status_period * self.clock.scale, self._send_status)
+        said = (token_key(q) if q is not None else None, bool(q and q.blocked), len(agent.outbox),
+                agent.holdings() if agent.alive else (), agent.current, agent.alive)  # fmt: skip
+        if changed_only and said == self._said:
+            return
+        self._said = said
+        self.bus.send(control_name(self.spec.agent), control_name(OPTRADER), Status(self.spec.agent, self.clock.now,
+                                                                                    *said))  # fmt: skip
+
+    def _keep_status(self) -> None:
+        """Send the status every heartbeat period too (what the coordinator decides the end on is never stale)."""
+        if self.agent is None or self.done:
+            return
+        self._send_status()
+        assert self.start is not None
+        self.clock.call_later(self.start.mission.heartbeat_period, self._keep_status)
 
     def _final(self) -> dict[str, Any]:
         agent = self.agent
