@@ -284,7 +284,9 @@ class ZenohBus:
         def arrive(sample: zenoh.Sample) -> None:  # Zenoh's thread: copy the bytes, hand them over
             post(partial(self._arrive, name, sample.payload.to_bytes(), time.time()))
 
-        self._subs[name] = self.session.declare_subscriber(self.key(name), arrive)
+        # run on Zenoh's own thread (not a Python thread it would hand each sample to): one thread switch less
+        handler = zenoh.handlers.Callback(arrive, indirect=False)
+        self._subs[name] = self.session.declare_subscriber(self.key(name), handler)
 
     def send(self, sender: str, recipient: str, message: Any) -> None:
         """Queue ``message``: it leaves with the others of this callback of the loop (:meth:`flush`)."""

@@ -164,6 +164,8 @@ class Node(BusObserver):
     """One agent process's plumbing (subclasses host the agent)."""
 
     def __init__(self, spec: NodeSpec, events: str | None = None) -> None:
+        ru = resource.getrusage(resource.RUSAGE_SELF)
+        self.startup_cpu = ru.ru_utime + ru.ru_stime  # the interpreter and the imports, before any of its work
         spec.check()
         self.spec = spec
         self.clock = WallClock()
@@ -231,6 +233,8 @@ def final_state(node: Node, agent: Any, extra: dict[str, Any] | None = None) -> 
         "messages": {**node.bus.stats(), "agent_sent": node.agent_sent, "agent_delivered": node.agent_delivered},
         "latency": node.bus.latency.values,
         "latency_count": node.bus.latency.count,
+        "startup_cpu": node.startup_cpu,
+        "wakeups": node.clock.wakeups,
         **_usage(),
     }
     if extra:

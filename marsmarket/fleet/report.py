@@ -213,6 +213,7 @@ def _processes(states: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return [
         {"agent": s["agent"], "role": "optrader" if s["agent"] == OPTRADER else "rover", "pid": s.get("pid"),
          "cpu_user": s["cpu_user"], "cpu_system": s["cpu_system"], "max_rss_kb": s["max_rss_kb"],
+         "startup_cpu": s["startup_cpu"], "wakeups": s["wakeups"],
          "messages": s["messages"], "restored": s.get("restored", False),
          "journal_writes": s.get("journal_writes", 0)}
         for s in states
