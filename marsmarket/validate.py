@@ -105,23 +105,29 @@ def number(
         ...
     marsmarket.errors.InputError: claimed_cost: must be a finite number, got an integer of about 401 digits
     """
-    want, lo, hi = _expect(low, high, low_open, high_open, magnitude, integral)
-    low_open, high_open = low_open and low is not None, high_open and high is not None
+
+    def fail(got: str, finite: bool = False) -> InputError:  # the text only when it is needed (a hot path)
+        want = _expect(low, high, low_open, high_open, magnitude, integral)[0]
+        return InputError(f"{want.replace('a number', 'a finite number', 1) if finite else want}, got {got}",
+                          field=field)  # fmt: skip
+
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InputError(f"{want}, got {type(value).__name__} {_shown(value)}", field=field)
+        raise fail(f"{type(value).__name__} {_shown(value)}")
     if integral and not isinstance(value, numbers.Integral):
-        raise InputError(f"{want}, got {_shown(value)}", field=field)
+        raise fail(_shown(value))
     try:
         x = float(value)
     except (OverflowError, ValueError):
         x = math.inf
     if not math.isfinite(x):
-        finite = want.replace("a number", "a finite number", 1)
-        raise InputError(f"{finite}, got {_shown(value)}", field=field)
+        raise fail(_shown(value), finite=True)
+    lo = low if low is not None else (-magnitude if math.isfinite(magnitude) else None)
+    hi = high if high is not None else (magnitude if math.isfinite(magnitude) else None)
+    low_open, high_open = low_open and low is not None, high_open and high is not None
     too_low = lo is not None and (x <= lo if low_open else x < lo)
     too_high = hi is not None and (x >= hi if high_open else x > hi)
     if too_low or too_high:
-        raise InputError(f"{want}, got {_shown(value)}", field=field)
+        raise fail(_shown(value))
     return x
 
 
