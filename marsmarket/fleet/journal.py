@@ -1,4 +1,4 @@
-"""A rover process's journal: its trader's stable state, rewritten atomically before every message it sends.
+"""A rover process's journal: its trader's stable state, rewritten atomically before each batch of messages it sends.
 
 Write-ahead: whatever a message tells the team (a task taken, an award
 sent, a token passed) is on disk before the message leaves, so a process
@@ -9,6 +9,11 @@ protocol resends (awards and tokens are resent until acknowledged; a buyer
 takes a task once per award id).  The file is replaced by a rename (it is
 never half-written) and not flushed to disk: it survives the process, not
 the machine.
+
+The state is encoded key by key, and a key whose value equals the one last
+written (its values are immutable: tuples, frozen messages) reuses that
+encoding, so a rover holding a hundred tasks does not encode them again for
+every batch; the file is rewritten only when its bytes change.
 """
 
 from __future__ import annotations
@@ -64,18 +69,29 @@ class Journal:
         self.path = os.fspath(path)
         self.codec = codec
         self._last: bytes | None = None
+        self._parts: dict[str, tuple[Any, str]] = {}  # each state key's last value and its JSON
         self.writes = 0
+
+    def _part(self, key: str, value: Any) -> str:
+        """The JSON of one state value (its last encoding when the value is unchanged)."""
+        last = self._parts.get(key)
+        if last is not None and type(last[0]) is type(value) and last[0] == value:
+            return last[1]
+        text = json.dumps(self.codec.dump(value), separators=(",", ":"), allow_nan=False)
+        self._parts[key] = (value, text)
+        return text
 
     def write(self, record: Record) -> bool:
         """Replace the journal with ``record`` (atomically); False when it says what the file says."""
-        doc = {
+        head = {
             "version": _VERSION,
             "agent": record.agent,
             "epoch": record.epoch,
             "pose": list(record.pose) if record.pose is not None else None,
-            "state": {k: self.codec.dump(v) for k, v in record.state.items()},
         }
-        data = json.dumps(doc, separators=(",", ":"), allow_nan=False).encode("utf-8")
+        state = ",".join(f"{json.dumps(k)}:{self._part(k, v)}" for k, v in record.state.items())
+        text = json.dumps(head, separators=(",", ":"), allow_nan=False)[:-1] + ',"state":{' + state + "}}"
+        data = text.encode("utf-8")
         if data == self._last:
             return False
         write_output(self.path, data, mode=0o600, durable=False, batch=False)
