@@ -1,6 +1,6 @@
 """Benchmark of the team as processes over Zenoh on 127.0.0.1 (``marsmarket fleet``), against the sim bus.
 
-Run: ``python benchmarks/bench_zenoh.py [--seeds 10] [--fault-runs 20] [--only plan,faults,attack] [--keep DIR]``.
+Run: ``python benchmarks/bench_zenoh.py [--seeds 10] [--fault-runs 20] [--only plan,faults,attack,cpu] [--keep DIR]``.
 
 * ``plan``: for each seed, the 50 rocks x 6 rovers field in round-robin mode
   over Zenoh with ``--auction-seconds 0.05`` and ``marsmarket run`` (the sim
@@ -14,6 +14,12 @@ Run: ``python benchmarks/bench_zenoh.py [--seeds 10] [--fault-runs 20] [--only p
   executing: tasks done once, lost, unfinished, done twice, rovers that
   really died, declarations of death (a rover stopped or starved of CPU is
   declared dead by mistake and rejoins), and the mission check.
+* ``cpu``: the 200 rocks x 10 rovers field (``--cpu-rocks``, ``--cpu-rovers``),
+  ``--auction-seconds 0.05``, over Zenoh (11 processes) and in one process
+  (``marsmarket run``): same plan, wall time, CPU summed over the processes
+  and of each, their start-up (interpreter and imports), messages, bytes,
+  and CPU per message (with and without start-up), against the in-process
+  market's CPU.
 * ``attack``: ``fleet --attack 2500`` (10,000 hostile messages: intruder,
   forger, replay, garbage): refused by reason, accepted.
 
@@ -124,6 +130,45 @@ def faults(runs: int, rocks: int, rovers: int, speed: float, keep: str | None = 
                       f" disagreements {e.get('trace_disagreements')}")  # fmt: skip
 
 
+def _cpu_of(argv: list[str]) -> tuple[dict[str, Any], float]:
+    """A ``marsmarket`` subprocess's JSON and the CPU time (user + system, s) it and its children used."""
+    before = os.times()
+    out = _cli(*argv)
+    after = os.times()
+    return out, (after.children_user - before.children_user) + (after.children_system - before.children_system)
+
+
+def cpu(rocks: int, rovers: int) -> None:
+    print(f"== cpu: {rocks} rocks x {rovers} rovers, --auction-seconds 0.05, zenoh ({rovers + 1} processes)"
+          " vs one process")  # fmt: skip
+    field = ["--rocks", str(rocks), "--rovers", str(rovers), "--seed", "0", "--auction-seconds", "0.05"]
+    _, bare = _cpu_of(["run", "--rocks", "2", "--rovers", "1"])  # the interpreter, the imports, a trivial market
+    sim, sim_cpu = _cpu_of(["run", *field])
+    z = _cli("fleet", *field, "--timeout", "1800")
+    if "routes" not in z:
+        print(f"zenoh run failed: {z.get('error')}")
+        return
+    c = z["cpu"]
+    same, sim_cost = z["routes"] == sim.get("routes"), sim.get("cost", float("nan"))
+    print(f"same plan as run: {same} (cost {z['cost']:.2f} / {sim_cost:.2f})")
+    print(f"in-process: {sim_cpu:.2f} s CPU, of which start-up about {bare:.2f} s; market {sim_cpu - bare:.2f} s")
+    print(f"zenoh: wall {z['team_wall_time']:.1f} s (auctions to quiescence {z['auction_time']:.1f} s), "
+          f"CPU summed {c['total']:.2f} s, start-up {c['startup']:.2f} s")  # fmt: skip
+    budget = 3 * (sim_cpu - bare) + c["startup"]
+    print(f"budget 3 x in-process market + start-up = {budget:.2f} s; used {c['total'] / budget:.2f} of it")
+    m = z["messages"]
+    print(f"messages {m['sent']} ({m['agent_sent']} the agents'), bytes {m['bytes_sent']}, "
+          f"CPU per message {c['per_message_us']:.0f} us net of start-up"
+          f" ({c['per_message_gross_us']:.0f} gross)")  # fmt: skip
+    print("process     cpu-s  startup-s  sent  delivered  wakeups  rss-MB")
+    for p in z["processes"]:
+        used = p.get("cpu_user", 0.0) + p.get("cpu_system", 0.0)
+        msgs = p.get("messages", {})
+        rss = p.get("max_rss_kb", 0) / 1024
+        print(f"{p['agent']:10} {used:6.2f}  {p.get('startup_cpu', float('nan')):9.2f}  {msgs.get('sent', 0):5d}"
+              f"  {msgs.get('delivered', 0):9d}  {p.get('wakeups', 0):7d}  {rss:6.1f}")  # fmt: skip
+
+
 def attack(rocks: int, rovers: int) -> None:
     print(f"== attack: fleet --attack 2500 ({rocks} rocks x {rovers} rovers): 10,000 hostile messages")
     out = _cli("fleet", "--rocks", str(rocks), "--rovers", str(rovers), "--auction-seconds", "0.05",
@@ -148,7 +193,9 @@ def main() -> None:
     ap.add_argument("--fault-rocks", type=int, default=12)
     ap.add_argument("--fault-rovers", type=int, default=4)
     ap.add_argument("--speed", type=float, default=15.0)
-    ap.add_argument("--only", default="plan,faults,attack")
+    ap.add_argument("--cpu-rocks", type=int, default=200)
+    ap.add_argument("--cpu-rovers", type=int, default=10)
+    ap.add_argument("--only", default="plan,faults,attack,cpu")
     ap.add_argument("--keep", metavar="DIR", help="write every fault run's trace here")
     a = ap.parse_args()
     t0 = time.perf_counter()
@@ -161,6 +208,8 @@ def main() -> None:
         faults(a.fault_runs, a.fault_rocks, a.fault_rovers, a.speed, a.keep)
     if "attack" in only:
         attack(a.rocks, a.rovers)
+    if "cpu" in only:
+        cpu(a.cpu_rocks, a.cpu_rovers)
     print(f"(benchmark wall time {time.perf_counter() - t0:.0f} s on a shared 2-core machine)")
 
 

@@ -285,8 +285,8 @@ class ZenohBus:
             post(partial(self._arrive, name, sample.payload.to_bytes(), time.time()))
 
         # run on Zenoh's own thread (not a Python thread it would hand each sample to): one thread switch less
-        handler = zenoh.handlers.Callback(arrive, indirect=False)
-        self._subs[name] = self.session.declare_subscriber(self.key(name), handler)
+        on_zenoh_thread = zenoh.handlers.Callback(arrive, indirect=False)
+        self._subs[name] = self.session.declare_subscriber(self.key(name), on_zenoh_thread)
 
     def send(self, sender: str, recipient: str, message: Any) -> None:
         """Queue ``message``: it leaves with the others of this callback of the loop (:meth:`flush`)."""
