@@ -44,6 +44,7 @@ from marsmarket.bus.keys import TEAM_FILE, key_filename, load_team
 from marsmarket.errors import InputError
 from marsmarket.fleet.agentfiles import write_agent_files, write_team_files
 from marsmarket.fleet.child import Child, FleetError, exit_text
+from marsmarket.fleet.report import cpu_summary
 from marsmarket.formats.trace import parse_trace
 from marsmarket.market.turns import OPTRADER
 from marsmarket.problem import Problem
@@ -51,7 +52,7 @@ from marsmarket.problem import Problem
 if TYPE_CHECKING:
     from marsmarket.fleet.probe import Attacker
 
-__all__ = ["Fault", "FleetSpec", "cpu_summary", "free_port", "parse_fault", "run_fleet"]
+__all__ = ["Fault", "FleetSpec", "free_port", "parse_fault", "run_fleet"]
 
 log = logging.getLogger("marsmarket")
 
@@ -431,24 +432,6 @@ class _Fleet:
                 c.signal(signal.SIGTERM)
         for c in self.children:
             c.stop()
-
-
-def cpu_summary(processes: list[dict[str, Any]], sent: int) -> dict[str, float | int | None]:
-    """CPU seconds summed over the processes (from ``wait4``), their start-up (interpreter and imports, as each
-    reported it; none for a process that did not report), and the CPU per message sent (µs) with and without it.
-
-    Examples
-    --------
-    >>> procs = [{"cpu_user": 1.5, "cpu_system": 0.5, "startup_cpu": 0.6}, {"cpu_user": 1.0, "cpu_system": 0.0}]
-    >>> s = cpu_summary(procs, sent=1000)
-    >>> s["total"], s["startup"], s["per_message_us"], s["per_message_gross_us"]
-    (3.0, 0.6, 2400.0, 3000.0)
-    """
-    total = sum(p["cpu_user"] + p["cpu_system"] for p in processes if "cpu_user" in p)
-    startup = sum(p.get("startup_cpu", 0.0) for p in processes if "cpu_user" in p)
-    per = (lambda cpu: round(cpu / sent * 1e6, 1)) if sent else (lambda cpu: None)
-    return {"total": round(total, 3), "startup": round(startup, 3), "messages": sent,
-            "per_message_us": per(total - startup), "per_message_gross_us": per(total)}  # fmt: skip
 
 
 def run_fleet(spec: FleetSpec) -> dict[str, Any]:

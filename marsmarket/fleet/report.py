@@ -25,7 +25,7 @@ from marsmarket.plan import Plan
 from marsmarket.problem import Problem
 from marsmarket.stack.optrader import OpTraderAgent
 
-__all__ = ["FleetRun", "declared_deaths", "fleet_result", "latency_summary", "merge_counts"]
+__all__ = ["FleetRun", "cpu_summary", "declared_deaths", "fleet_result", "latency_summary", "merge_counts"]
 
 _COUNTS = ("agent_sent", "agent_delivered", "sent", "delivered", "misaddressed", "undecodable", *DROP_REASONS, "hellos",
            "bytes_sent", "bytes_received")  # fmt: skip
@@ -277,3 +277,21 @@ def declared_deaths(result: dict[str, Any]) -> None:
         if rover not in recorded and rover in lost:
             trace.append({"t": lost[rover], "seq": -1, "event": "death", "rover": rover, "reason": "heartbeat-lost"})
     trace.sort(key=lambda e: (e["t"], e.get("event", "")))
+
+
+def cpu_summary(processes: list[dict[str, Any]], sent: int) -> dict[str, float | int | None]:
+    """CPU seconds summed over the processes (from ``wait4``), their start-up (interpreter and imports, as each
+    reported it; none for a process that did not report), and the CPU per message sent (µs) with and without it.
+
+    Examples
+    --------
+    >>> procs = [{"cpu_user": 1.5, "cpu_system": 0.5, "startup_cpu": 0.6}, {"cpu_user": 1.0, "cpu_system": 0.0}]
+    >>> s = cpu_summary(procs, sent=1000)
+    >>> s["total"], s["startup"], s["per_message_us"], s["per_message_gross_us"]
+    (3.0, 0.6, 2400.0, 3000.0)
+    """
+    total = sum(p["cpu_user"] + p["cpu_system"] for p in processes if "cpu_user" in p)
+    startup = sum(p.get("startup_cpu", 0.0) for p in processes if "cpu_user" in p)
+    per = (lambda cpu: round(cpu / sent * 1e6, 1)) if sent else (lambda cpu: None)
+    return {"total": round(total, 3), "startup": round(startup, 3), "messages": sent,
+            "per_message_us": per(total - startup), "per_message_gross_us": per(total)}  # fmt: skip
