@@ -141,10 +141,10 @@ def _cpu_of(argv: list[str]) -> tuple[dict[str, Any], float]:
 def cpu(rocks: int, rovers: int) -> None:
     print(f"== cpu: {rocks} rocks x {rovers} rovers, --auction-seconds 0.05, zenoh ({rovers + 1} processes)"
           " vs one process")  # fmt: skip
-    field = ["--rocks", str(rocks), "--rovers", str(rovers), "--seed", "0", "--auction-seconds", "0.05"]
+    field = ["--rocks", str(rocks), "--rovers", str(rovers), "--seed", "0"]
     _, bare = _cpu_of(["run", "--rocks", "2", "--rovers", "1"])  # the interpreter, the imports, a trivial market
-    sim, sim_cpu = _cpu_of(["run", *field])
-    z = _cli("fleet", *field, "--timeout", "1800")
+    sim, sim_cpu = _cpu_of(["run", *field])  # the plan does not depend on --auction-seconds (run refuses 0.05)
+    z = _cli("fleet", *field, "--auction-seconds", "0.05", "--timeout", "1800")
     if "routes" not in z:
         print(f"zenoh run failed: {z.get('error')}")
         return
