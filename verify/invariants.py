@@ -12,8 +12,10 @@ fault:
   they can do; the ledger differs by exactly the pending prices;
 * bids: every bid answers a call the bidder received, names only tasks it can
   do, and prices each at its cheapest-insertion cost at that moment plus
-  epsilon (with WHISTLING pricing, ``MarketConfig.pricing = "whistling"``:
-  at most that, and at most ``best`` prices);
+  epsilon, every such price below the call's reserve and no other (with
+  WHISTLING pricing, ``MarketConfig.pricing = "whistling"``: at most that,
+  and at most ``best`` prices); a rover that read a call declines it only
+  when no such price is left;
 * commitments: a buyer that takes an award (not a mandatory one) adds at
   most the price minus epsilon to its real route cost, and a seller saves
   at least its recorded reserve (the scheduler keeps the route it priced);
@@ -52,7 +54,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from marsmarket.bus.sim import Envelope
-from marsmarket.market.messages import Award, Bid, CallForBids
+from marsmarket.market.messages import Award, Bid, CallForBids, Decline
 from marsmarket.market.protocol import AuctionRecord
 from marsmarket.market.result import MarketMonitor, MarketResult
 from marsmarket.market.robotrader import RoboTrader
@@ -158,6 +160,7 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
         self._started = False
         self._routes: dict[str, tuple[int, ...]] = {}
         self._quotes: dict[tuple[str, int, str], list[dict[str, float]]] = {}  # (auctioneer, auction, bidder)
+        self._near: dict[tuple[str, int, str], list[set[str]]] = {}  # quoted tasks within rounding of the reserve
         self._calls: dict[tuple[str, int, str], tuple[CallForBids, list[tuple[int, ...]]]] = {}  # call, routes
         self._awards: dict[str, Award] = {}
         self._trade: dict[str, list[float]] = {}  # award id -> real travel changes (seller, buyer)
@@ -231,6 +234,8 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
             self._quote(session, trader, msg)
         elif isinstance(msg, Bid):
             self._check_bid(session, msg, env.sender, env.recipient)
+        elif isinstance(msg, Decline):
+            self._check_decline(session, msg, env.sender, env.recipient)
         elif isinstance(msg, Award) and isinstance(trader, RoboTrader):
             self._check_award_delivery(session, trader, msg)
         if isinstance(trader, RoboTrader):
@@ -257,7 +262,14 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
             own = trader.atlas.index  # ties by the rover's own task order
             lowest = sorted(quote, key=lambda t: (quote[t] + eps, own.get(t, -1)))[: call.best]
             quote = {t: quote[t] for t in lowest}
+        near: set[str] = set()
+        if call.reserves and not searched(session):  # only a price below the reserve is sent (it alone can win)
+            eps = session.config.epsilon
+            reserve = dict(zip(call.tasks, call.reserves, strict=True))
+            quote = {t: c for t, c in quote.items() if math.isfinite(reserve[t]) and c + eps < reserve[t] + _tol(c)}
+            near = {t for t, c in quote.items() if not c + eps < reserve[t] - _tol(c)}
         self._quotes.setdefault((call.auctioneer, call.auction, trader.name), []).append(quote)
+        self._near.setdefault((call.auctioneer, call.auction, trader.name), []).append(near)
         routes = self._calls.setdefault((call.auctioneer, call.auction, trader.name), (call, []))[1]
         if route not in routes:  # a copy of the call, or one on the same route
             routes.append(route)
@@ -297,9 +309,11 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
             called = self._calls.get((env_recipient, bid.auction, bid.bidder))
             self._extend(searched_bid_violations(bid, quotes, called[0].best if called else 0, eps))
             return
+        nears = self._near.get((env_recipient, bid.auction, bid.bidder), [set()] * len(quotes))
         if not any(
-            q.keys() == prices.keys() and all(abs(prices[t] - (c + eps)) <= _tol(c) for t, c in q.items())
-            for q in quotes
+            q.keys() - near <= prices.keys() <= q.keys()
+            and all(abs(prices[t] - (c + eps)) <= _tol(c) for t, c in q.items() if t in prices)
+            for q, near in zip(quotes, nears, strict=True)
         ):
             q = quotes[0]
             worst = max(
@@ -311,6 +325,26 @@ class MarketInvariants(RobotClearingChecks, MarketMonitor):
                 f"cheapest insertion {q.get(worst)} + epsilon {eps:g} expected",
                 worst,
                 bid.bidder,
+            )
+
+    def _check_decline(self, session: MarketSession, decline: Decline, sender: str, recipient: str) -> None:
+        """A rover that read a call declines it only if it had no price to send (below the reserves) on a route
+        it had when called; with WHISTLING pricing any decline of a call with reserves may be right."""
+        self.stats["declines"] += 1
+        if decline.bidder != sender:
+            self._report("bid", f"decline of {decline.bidder!r} sent by {sender!r}", rover=sender)
+            return
+        key = (recipient, decline.auction, decline.bidder)
+        quotes = self._quotes.get(key)
+        if not decline.read or quotes is None or searched(session):
+            return  # a rover that may not bid declines unread
+        if all(q.keys() - near for q, near in zip(quotes, self._near[key], strict=True)):
+            q = quotes[0]
+            self._report(
+                "decline",
+                f"rover {decline.bidder!r} declined auction {decline.auction} of {recipient!r} though it could bid "
+                f"on {sorted(q)[:3]}",
+                rover=decline.bidder,
             )
 
     def _check_award_delivery(self, session: MarketSession, buyer: RoboTrader, award: Award) -> None:

@@ -29,8 +29,9 @@ __all__ = ["SCHEMA", "CodecError", "JsonCodec"]
 #: Version of the wire format; a payload of another version is refused (2: the swap contracts'
 #: fields of ``CallForBids``, ``Bid`` and ``Award``; 3: the pair contracts', ``Award.exchange`` a tuple;
 #: 4: ``CallForBids.seller``, what a swap or pair seller discloses of itself; 5: ``YourTurn`` without
-#: ``resume``, which OTafter's token no longer carries).
-SCHEMA = 5
+#: ``resume``, which OTafter's token no longer carries; 6: ``CallForBids.reserves`` and ``bundle_reserves``, the
+#: seller's reserves, and ``Decline``, the answer of a callee with no bid).
+SCHEMA = 6
 
 #: Fields of a task node that are run-time state, not part of a task tree sent to another rover.
 _RUNTIME = {"Node": {"id", "parent", "state", "started_at", "ended_at", "deadline", "retries", "reason"},

@@ -71,7 +71,7 @@ def _sim(args: argparse.Namespace, problem: Any, config: Any) -> dict[str, Any]:
 
 
 #: Measured on the 2-core machine under load (``fleet --execute``, 50 x 6): wall seconds to start the processes,
-#: join and shut down, and per auction on top of its deadline (messages, pricing).
+#: join and shut down, and per auction on top of its simulated length (messages, pricing).
 _START_UP, _PER_AUCTION = 6.0, 0.04
 
 #: Tasks x rovers up to which the expected duration comes from the in-process market's plan (50 x 6: 0.1 s).
@@ -80,15 +80,17 @@ _ESTIMATE_LIMIT = 2000
 
 def _expected(args: argparse.Namespace, problem: Any, config: Any) -> str:
     """How long the run should take in wall seconds, from the in-process market on the same problem (in round
-    robin the team ends with its plan): its auctions at their wall length, then its makespan at ``--speed``."""
+    robin the team ends with its plan): its market time (an auction ends when every bid is in, or at its
+    deadline) and auctions, then its makespan at ``--speed``."""
     speed = f"--speed {args.speed:g} ({'real time' if args.speed == 1 else f'{args.speed:g}x real time'})"
     if problem.n_tasks * problem.n_rovers > _ESTIMATE_LIMIT:
-        return (f"{speed}: each auction lasts {args.auction_seconds / args.speed:g} wall seconds; execution "
+        return (f"{speed}: each auction lasts until every bid is in, at most {args.auction_seconds / args.speed:g} "
+                f"wall seconds; execution "
                 f"takes the plan's makespan / {args.speed:g}")  # fmt: skip
     from marsmarket.market.session import MarketSession
 
     plan = MarketSession(problem, args.mode, args.mapa, seed=args.seed, config=config).run()
-    market = plan.auctions * (args.auction_seconds / args.speed + _PER_AUCTION)
+    market = plan.auction_time / args.speed + plan.auctions * _PER_AUCTION
     execution = plan.costs.makespan / args.speed if args.execute else 0.0
     total = _START_UP + market + execution
     what = f"start-up {_START_UP:.0f} s, market {market:.0f} s for {plan.auctions} auctions"

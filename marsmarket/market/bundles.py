@@ -130,7 +130,11 @@ class BundleContract(Contract):
         if call.bundle_size > 1:
             offered += own_bundles(cheapest, call.bundle_size)
         ids = trader.atlas.ids
-        return {"bundles": bundle_prices(trader.scheduler, offered, trader.epsilon, ids)}
+        priced = bundle_prices(trader.scheduler, offered, trader.epsilon, ids)
+        if call.bundle_reserves:  # a price not below the offered bundle's reserve cannot win
+            reserve = dict(zip(call.bundles, call.bundle_reserves, strict=True))
+            priced = tuple((b, p) for b, p in priced if p < reserve.get(b, np.inf))
+        return {"bundles": priced}
 
     def accept(self, trader: RoboTrader, award: Award, js: list[int]) -> bool | None:
         if not award.bundle:

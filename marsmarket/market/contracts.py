@@ -78,12 +78,15 @@ class Quote:
 
     ``idx`` are the offered tasks it would bid on (indices), ``price`` their
     cost + epsilon (``inf``: infeasible), ``order`` the positions of the
-    feasible ones in ``idx``, cheapest first (ties by task order).
+    feasible ones in ``idx``, cheapest first (ties by task order),
+    ``reserve`` the call's reserve of each (``inf``: unbounded): only a price
+    strictly below it can win.
     """
 
     idx: np.ndarray
     price: np.ndarray
     order: np.ndarray
+    reserve: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -152,9 +155,10 @@ class SingleTask(Contract):
     rank = 0
 
     def price(self, trader: RoboTrader, call: CallForBids, quote: Quote) -> dict[str, Any]:
-        keep = np.flatnonzero(quote.price < np.inf)
+        beat = quote.price < quote.reserve  # a price not below its reserve cannot win
+        keep = np.flatnonzero(beat)
         if 0 < call.best < len(keep):  # only the lowest can win (ties by task order, as the clearing sorts)
-            keep = quote.order[: call.best]
+            keep = quote.order[beat[quote.order]][: call.best]
         ids = trader.atlas.ids
         prices = zip(quote.idx[keep].tolist(), quote.price[keep].tolist(), strict=True)
         return {"prices": tuple((ids[j], p) for j, p in prices)}

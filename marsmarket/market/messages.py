@@ -3,7 +3,7 @@
 Three families:
 
 * **Contracts** (Goldberg et al. 2003, Sec. 4): an auctioneer's
-  :class:`CallForBids`, the bidders' :class:`Bid`, the seller's
+  :class:`CallForBids`, the bidders' :class:`Bid` (or :class:`Decline`), the seller's
   :class:`Award` and the buyer's :class:`AwardAck` or :class:`AwardReject`.
 * **Coordination**: the round-robin token :class:`YourTurn` (Sec. 5: "each
   trader has the exclusive right to hold an auction during its turn"), the
@@ -31,6 +31,7 @@ __all__ = [
     "AwardReject",
     "Bid",
     "CallForBids",
+    "Decline",
     "Disclosure",
     "Message",
     "Probe",
@@ -70,6 +71,13 @@ class CallForBids:
     (where it is now, its speed, its instruments): a bidder prices the
     seller's side from that and the announced route alone.
 
+    ``reserves`` are the auctioneer's reserves of ``tasks`` (in their
+    order; ``-inf``: not for sale) and ``bundle_reserves`` those of
+    ``bundles``: a price not strictly below its reserve can never win the
+    seller's clearing, so a bidder sends only the prices below them and
+    declines (:class:`Decline`) when none is left.  Empty: unbounded (the
+    OpTrader's).
+
     ``info`` is the data of the offered tasks this bidder has not yet shown
     it knows (in ``tasks``' order; :mod:`marsmarket.market.told`): a
     bidder knows a task only from the messages that name it
@@ -86,7 +94,35 @@ class CallForBids:
     swaps: bool = False
     pairs: bool = False
     seller: Disclosure | None = None
+    reserves: tuple[float, ...] = ()
+    bundle_reserves: tuple[float, ...] = ()
     info: tuple[Task, ...] = ()
+
+    def __post_init__(self) -> None:
+        for name, values, of in (("reserves", self.reserves, self.tasks), ("bundle_reserves", self.bundle_reserves,
+                                                                           self.bundles)):  # fmt: skip
+            if values and (len(values) != len(of) or not all(_number(v) for v in values)):
+                raise ValueError(f"{name} must be one number for each of the {len(of)} offered, got {values!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class Decline:
+    """``bidder`` answers the call of ``auction`` with no bid: nothing it could offer beats the call's reserves,
+    it can do none of the tasks, or it may not bid now (busy in another auction, locked on a swap).
+
+    An auctioneer clears as soon as every live peer it called has bid or declined; the call's deadline is
+    only the timeout for the silent ones.  ``read`` says whether the bidder read the call (learned the task
+    data it carried, :mod:`marsmarket.market.told`): a rover that may not bid declines unread.
+
+    Examples
+    --------
+    >>> Decline(4, "r2").read
+    True
+    """
+
+    auction: int
+    bidder: str
+    read: bool = True
 
 
 @dataclass(frozen=True, slots=True)
@@ -314,18 +350,24 @@ class TaskData:
 
 
 Message = (
-    CallForBids | Bid | Award | AwardAck | AwardReject | YourTurn | Probe | TokenAck | Quiescent | QuiescentAck
-    | TaskQuery | TaskData
+    CallForBids | Bid | Decline | Award | AwardAck | AwardReject | YourTurn | Probe | TokenAck | Quiescent
+    | QuiescentAck | TaskQuery | TaskData
 )  # fmt: skip
 
 Key = tuple[int, str, int]
+
+
+def _number(value: object) -> bool:
+    """Whether ``value`` is an int or a float (a bool is not a reserve)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
 
 #: The market's message types, for a wire format (:class:`~marsmarket.bus.codec.JsonCodec`).
 #: ``Rover`` and ``Member`` are not messages: a session with a codec builds every agent from the bytes of its own
 #: configuration (its rover, or the OpTrader's tasks and roster), so no agent shares an object with another.
 WIRE_TYPES: tuple[type, ...] = (
-    Task, Rover, Member, CallForBids, Disclosure, Bid, Award, AwardAck, AwardReject, YourTurn, Probe, TokenAck,
-    Quiescent, QuiescentAck, TaskQuery, TaskData,
+    Task, Rover, Member, CallForBids, Disclosure, Bid, Decline, Award, AwardAck, AwardReject, YourTurn, Probe,
+    TokenAck, Quiescent, QuiescentAck, TaskQuery, TaskData,
 )  # fmt: skip
 
 

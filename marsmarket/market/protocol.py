@@ -35,6 +35,14 @@ ledger (stable storage), aborts an auction it had open, resends what is
 unanswered and, if it held the token, takes its turn again.  Only the
 environment (a simulation harness, or the operating system) calls them.
 
+Auction timing: an auctioneer knows whom it called.  It clears as soon as
+every live callee has answered, by a :class:`Bid` or a :class:`Decline`
+(nothing to offer that beats the call's reserves, or it may not bid now);
+the call's deadline ``closes_at`` is only the timeout for the silent ones (a
+lost call or answer, a callee that died or restarted).  An auction nobody was
+called to (OTrand's, or every peer down) clears at once.  A late answer, after
+the clearing, is ignored as a late bid always was.
+
 Task data (:mod:`marsmarket.market.told`): a call carries the data of the
 offered tasks its recipient has not yet shown it knows; a bidder named a
 task it does not know asks (:class:`TaskQuery`) and the auctioneer answers
@@ -58,6 +66,7 @@ from marsmarket.market.messages import (
     AwardReject,
     Bid,
     CallForBids,
+    Decline,
     Disclosure,
     Key,
     Probe,
@@ -89,7 +98,9 @@ class AuctionRecord:
     for the OpTrader); ``bundles`` are the bundles it offered whole and
     ``bundle_reserves`` their reserves (what removing all of one saves); ``swaps`` whether it
     invited swap offers (:mod:`marsmarket.market.swaps`), ``pairs`` pair proposals
-    (:mod:`marsmarket.market.pairs`).
+    (:mod:`marsmarket.market.pairs`).  ``called`` are the peers its call went to, ``declined`` those that
+    answered with a :class:`Decline`, ``waiting`` the callees not heard yet (it clears when none is left
+    alive, or at ``closes_at``), ``closed_at`` when it cleared.
     """
 
     auction: int
@@ -105,6 +116,10 @@ class AuctionRecord:
     bundle_reserves: dict[tuple[str, ...], float] = field(default_factory=dict)
     swaps: bool = False
     pairs: bool = False
+    called: tuple[str, ...] = ()
+    declined: set[str] = field(default_factory=set)
+    waiting: set[str] = field(default_factory=set)
+    closed_at: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -234,7 +249,8 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
         self.timers: dict[str, RetransmitTimer] = {}
         self._announce: dict[str, int] = {}
         self._settled: Callable[[], None] | None = None
-        self.told = Told(self.team.peers(name))  # which peers know which of the tasks its calls named
+        self.told = Told(self.team.bidders(name))  # which bidders know which of the tasks its calls named
+        self._bidders = self.team.bidders(name)  # whom its calls go to
         self.bus.register(name, self.receive)
 
     # ------------------------------------------------------------ status
@@ -311,7 +327,11 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
         self.down.discard(env.sender)  # it is evidently up
         msg = env.message
         if isinstance(msg, Bid):
-            self.on_bid(msg)
+            if msg.bidder == env.sender:  # a bid counts only from its own bidder
+                self.on_bid(msg)
+        elif isinstance(msg, Decline):
+            if msg.bidder == env.sender:
+                self.on_decline(msg)
         elif isinstance(msg, AwardAck):
             self._on_answer(msg.award, "ack")
         elif isinstance(msg, Award):
@@ -353,6 +373,32 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
         if a is None or bid.auction != a.auction or self.clock.now > a.closes_at or bid.bidder in self.dead:
             return
         a.bids.setdefault(bid.bidder, bid)
+        self._heard(a, bid.bidder)
+
+    def on_decline(self, decline: Decline) -> None:
+        """A callee has no bid for the open auction: one fewer to wait for (a late one is ignored)."""
+        if decline.read:
+            self.told.bid(decline.bidder, decline.auction)  # it read the call, and learned what it carried
+        a = self.auction
+        if a is None or decline.auction != a.auction or self.clock.now > a.closes_at or decline.bidder in self.dead:
+            return
+        a.declined.add(decline.bidder)
+        self._heard(a, decline.bidder)
+
+    def _heard(self, rec: AuctionRecord, callee: str) -> None:
+        """``callee`` answered ``rec``'s call: if every live callee has (and this trader may clear early), clear
+        as soon as the delivery of this answer is over."""
+        waiting = rec.waiting
+        waiting.discard(callee)
+        if waiting and (len(waiting) > len(self.dead) or not waiting <= self.dead):
+            return
+        if self.may_close_early(rec):  # once this delivery is over (an observer sees the answer before the clearing)
+            self.after(0.0, lambda: self._close(rec))
+
+    def may_close_early(self, rec: AuctionRecord) -> bool:
+        """Whether ``rec`` may clear before its deadline once every live callee answered (subclasses decide by
+        their synchronisation)."""
+        return True
 
     def task_data(self, ids: tuple[str, ...]) -> tuple[Task, ...]:
         """The data of tasks this trader knows, for a message that names them (its receiver may not know them)."""
@@ -429,32 +475,41 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
         swaps: bool = False,
         pairs: bool = False,
         seller: Disclosure | None = None,
+        reserves: tuple[float, ...] = (),
+        bundle_reserves: tuple[float, ...] = (),
     ) -> AuctionRecord:
         """Offer ``offered`` until ``closes_at`` and arm the closing timer; ``bundles`` of them are also sold
         whole, ``swaps`` and ``pairs`` invite swap offers and pair proposals, ``seller`` is what the auctioneer
-        discloses of itself for them (``CallForBids``'s fields)."""
+        discloses of itself for them, ``reserves`` and ``bundle_reserves`` are its reserves (``CallForBids``'s
+        fields).  It clears when every live peer it called has answered, or at ``closes_at``."""
         self._auction_seq += 1
         rec = AuctionRecord(
             self._auction_seq, self.name, self.clock.now, closes_at, offered, bundles=bundles, swaps=swaps, pairs=pairs
         )
         self.auction = rec
+        called: list[str] = []
         if announce:
             call = CallForBids(
                 rec.auction, self.name, offered, closes_at, self.bid_limit(), bundles, self.bundle_size(), swaps,
-                pairs, seller,
+                pairs, seller, reserves, bundle_reserves,
             )  # fmt: skip
             told = self.told
             told.call(rec.auction, offered)
             made: dict[tuple[str, ...], CallForBids] = {(): call}  # one message per set of data to bring (most: none)
-            for peer in self.team.peers(self.name):
+            for peer in self._bidders:  # the OpTrader never buys: a call goes to the rovers
                 if peer not in self.down:
                     untold = told.untold(peer, offered)  # the data goes with the call that first brings a task
                     msg = made.get(untold)
                     if msg is None:
                         msg = made[untold] = replace(call, info=self.task_data(untold))
                     self.send(peer, msg)
+                    called.append(peer)
+        rec.called = tuple(called)
+        rec.waiting = set(called)
         self.observer.on_auction_open(self, rec)
         self.after(closes_at - self.clock.now, lambda: self._close(rec))
+        if not called:  # nobody to wait for (no call, or every peer down)
+            self._heard(rec, "")
         return rec
 
     def bid_limit(self) -> int:
@@ -467,8 +522,9 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
 
     def _close(self, rec: AuctionRecord) -> None:
         if self.auction is not rec:
-            return  # aborted by a restart
+            return  # cleared already, or aborted by a restart
         self.auction = None
+        rec.closed_at = self.clock.now
         self.auctions += 1
         self.clear(rec)
         if rec.awards:

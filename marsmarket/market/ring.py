@@ -162,8 +162,8 @@ class TokenRing:
         """Watchdog: regenerate the token after :meth:`regenerate_after` s with no sign of it.
 
         It looks again when the silence could first be long enough (signs of
-        the token keep coming while the market is alive), and at least one
-        auction's time later.
+        the token keep coming while the market is alive), or, when that moment
+        has passed (it is parked or holds the token), one auction's time later.
         """
         idle = self.parked is None and self.holding is None and self.outgoing is None
         timeout = self.regenerate_after()
@@ -172,7 +172,8 @@ class TokenRing:
             log.debug("%s: no sign of the token for %.1f s; regenerating it", self.name, timeout)
             self.last_sign = now
             self.start_token(self.new_epoch())
-        due = max(self.config.auction_seconds, self.last_sign + timeout - now + 1e-6)
+        left = self.last_sign + timeout - now
+        due = left + 1e-6 if left > 0 else self.config.auction_seconds
         self.after(due, self.watch)
 
     def advance(self, tok: Token, **changes: Any) -> Token:

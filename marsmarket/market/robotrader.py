@@ -19,7 +19,17 @@ from marsmarket.market.contracts import Quote, Sale, by_rank_down, enabled, ever
 from marsmarket.market.disclosure import SellerView, seller_view
 from marsmarket.market.exchanges import ExchangeContracts, Pending
 from marsmarket.market.ledger import Account
-from marsmarket.market.messages import Award, AwardAck, AwardReject, Bid, CallForBids, Disclosure, TaskData, TaskQuery
+from marsmarket.market.messages import (
+    Award,
+    AwardAck,
+    AwardReject,
+    Bid,
+    CallForBids,
+    Decline,
+    Disclosure,
+    TaskData,
+    TaskQuery,
+)
 from marsmarket.market.protocol import AuctionRecord
 from marsmarket.market.stored import Check, each, row, stored, text
 from marsmarket.market.traders import MarketTrader
@@ -72,8 +82,9 @@ class RoboTrader(ExchangeContracts, MarketTrader):
         self.epsilon = float(config.epsilon)
         self.rejected_awards: set[str] = set()
         self.refuses: set[str] = set()  # tasks this rover will not bid on (it gave them back)
-        # auctioneer -> its last offer: (offered ids, indices of the known ones, ids it does not know, tasks known)
-        self._offer_cache: dict[str, tuple[tuple[str, ...], np.ndarray, tuple[str, ...], int]] = {}
+        # auctioneer -> its last offer: (offered ids, indices of the known ones, their places in the offer, ids it
+        # does not know, tasks known)
+        self._offer_cache: dict[str, tuple[tuple[str, ...], np.ndarray, np.ndarray, tuple[str, ...], int]] = {}
         self._views: dict[tuple[Disclosure, int], SellerView] = {}
         self._last_bid: dict[str, tuple[tuple[object, ...], Prices, tuple[str, ...], int]] = {}
         self.bidding_in: CallForBids | None = None  # asynchronous: the external auction it bids in
@@ -141,10 +152,22 @@ class RoboTrader(ExchangeContracts, MarketTrader):
         return view
 
     def invitations(self, offer: tuple[str, ...]) -> dict[str, Any]:
-        """What this trader's contracts add to its call for bids on ``offer``."""
+        """What this trader's contracts add to its call for bids on ``offer``, and its reserves: what removing
+        each offered task (``-inf``: one not in its schedule, not for sale) and each offered bundle saves it now
+        (a bid not below them cannot win its clearing, so a bidder leaves it out)."""
         fields: dict[str, Any] = {}
         for contract in self.contracts:
             fields.update(contract.invite(self, offer))
+        index, scheduler = self.atlas.index, self.scheduler
+        held = set(scheduler.route)
+        mine = [index[t] for t in offer if index.get(t, -1) in held]
+        saving = dict(zip(mine, scheduler.removal_savings(mine).tolist(), strict=True))
+        fields["reserves"] = tuple(saving.get(index.get(t, -1), -np.inf) for t in offer)
+        if offered_bundles := fields.get("bundles", ()):
+            fields["bundle_reserves"] = tuple(
+                scheduler.bundle_saving([index[t] for t in b]) if all(index.get(t, -1) in held for t in b) else -np.inf
+                for b in offered_bundles
+            )
         return fields
 
     def refresh(self) -> None:
@@ -203,6 +226,7 @@ class RoboTrader(ExchangeContracts, MarketTrader):
         if call.auctioneer == self.name or now > call.closes_at or call.auctioneer in self.dead:
             return
         if (self.sync is Sync.ASYNC and not self._may_bid(call)) or self.locked():
+            self.decline(call, read=False)  # it may not bid now
             return
         if not self.learn(call.info, call):
             return
@@ -211,31 +235,44 @@ class RoboTrader(ExchangeContracts, MarketTrader):
         # same (and what it refuses, and what it knew of the offer), so does its bid
         state = (
             call.tasks, call.best, call.bundles, call.bundle_size, call.swaps, call.pairs, call.seller,
-            self.scheduler.version, len(self.refuses),
+            call.reserves, call.bundle_reserves, self.scheduler.version, len(self.refuses),
         )  # fmt: skip
         last = self._last_bid.get(call.auctioneer)
         if last is not None and last[0] == state and (not last[2] or last[3] == self.atlas.n):
             prices, unknown = last[1], last[2]
         else:
             prices = self._prices(call)
-            unknown = self._offer(call)[2]
+            unknown = self._offer(call)[3]
             self._last_bid[call.auctioneer] = (state, prices, unknown, self.atlas.n)
         if any(prices.values()):
             self.send(call.auctioneer, Bid(call.auction, self.name, **prices))
+        else:  # nothing it offers could win
+            self.decline(call)
         if unknown:  # named tasks whose data never reached it (e.g. it restarted from its journal): ask
             self.send(call.auctioneer, TaskQuery(self.name, unknown))
 
+    def decline(self, call: CallForBids, *, read: bool = True) -> None:
+        """Answer ``call`` with no bid, so that its auction need not wait for its deadline (round robin; an
+        asynchronous auction keeps its deadline, so nothing is sent there)."""
+        if self.sync is Sync.ROUND_ROBIN:
+            self.send(call.auctioneer, Decline(call.auction, self.name, read=read))
+
     def _prices(self, call: CallForBids) -> Prices:
         """Each registered contract's part of the bid: cost + epsilon of each offered task this rover can
-        do (only the lowest ``call.best``), of the bundles, swaps and pair proposals the call invites."""
-        idx = self._indices(call)
+        do below its reserve (only the lowest ``call.best``), of the bundles, swaps and pair proposals the call
+        invites; nothing (a decline) at once when no price beats the call's reserves and it invites nothing
+        else."""
+        idx, pos = self._indices(call)
+        reserve = np.asarray(call.reserves, dtype=float)[pos] if call.reserves else np.full(len(idx), np.inf)
         if len(idx):
             price = self.scheduler.add_costs(idx, call.best) + self.epsilon
+            if not (price < reserve).any() and not (call.bundles or call.bundle_size > 1 or call.swaps or call.pairs):
+                return {"prices": ()}  # none can win: decline without building a bid
             keep = np.flatnonzero(price < np.inf)
             order = keep[np.lexsort((idx[keep], price[keep]))]  # cheapest first, ties by task order
         else:
             price, order = np.zeros(0), np.zeros(0, dtype=np.intp)
-        quote = Quote(idx, price, order)
+        quote = Quote(idx, price, order, reserve)
         fields: Prices = {}
         for contract in every():
             fields.update(contract.price(self, call, quote))
@@ -248,30 +285,33 @@ class RoboTrader(ExchangeContracts, MarketTrader):
             fields["info"] = self.atlas.data(t for t in self.holdings() if t in gives)
         return fields
 
-    def _offer(self, call: CallForBids) -> tuple[tuple[str, ...], np.ndarray, tuple[str, ...], int]:
-        """The call's offered ids, the indices of those this rover knows and the ids it does not know (an
-        auctioneer offers the same tasks again and again: its last offer is remembered until it changes or the
-        rover learns what it lacked)."""
+    def _offer(self, call: CallForBids) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, tuple[str, ...], int]:
+        """The call's offered ids, the indices of those this rover knows, their places in the offer and the ids
+        it does not know (an auctioneer offers the same tasks again and again: its last offer is remembered until
+        it changes or the rover learns what it lacked)."""
         offered = call.tasks
         entry = self._offer_cache.get(call.auctioneer)
-        if entry is None or entry[0] != offered or (entry[2] and entry[3] != self.atlas.n):
+        if entry is None or entry[0] != offered or (entry[3] and entry[4] != self.atlas.n):
             index = self.atlas.index
             try:  # the common case at C speed: it knows every offered task
                 idx = np.array(itemgetter(*offered)(index) if offered else (), dtype=np.intp).reshape(-1)
+                pos = np.arange(len(offered), dtype=np.intp)
                 unknown: tuple[str, ...] = ()
             except KeyError:
-                idx = np.array([index[t] for t in offered if t in index], dtype=np.intp)
+                pos = np.array([i for i, t in enumerate(offered) if t in index], dtype=np.intp)
+                idx = np.array([index[offered[i]] for i in pos.tolist()], dtype=np.intp)
                 unknown = tuple(t for t in offered if t not in index)
-            entry = self._offer_cache[call.auctioneer] = (offered, idx, unknown, self.atlas.n)
+            entry = self._offer_cache[call.auctioneer] = (offered, idx, pos, unknown, self.atlas.n)
         return entry
 
-    def _indices(self, call: CallForBids) -> np.ndarray:
-        """Indices of the offered tasks this rover would bid on."""
-        idx = self._offer(call)[1]
+    def _indices(self, call: CallForBids) -> tuple[np.ndarray, np.ndarray]:
+        """Indices of the offered tasks this rover would bid on, and their places in the offer."""
+        _, idx, pos, _, _ = self._offer(call)
         if self.refuses:
             index = self.atlas.index
-            idx = idx[~np.isin(idx, [index[t] for t in self.refuses if t in index])]
-        return idx
+            keep = ~np.isin(idx, [index[t] for t in self.refuses if t in index])
+            idx, pos = idx[keep], pos[keep]
+        return idx, pos
 
     def _grace(self) -> float:
         return 4.0 * self.config.latency

@@ -77,6 +77,12 @@ class MarketTrader(Trader):
         """Whether this trader's auctions are announced (OTrand's OpTrader awards without bids)."""
         return True
 
+    def may_close_early(self, rec: AuctionRecord) -> bool:
+        """Round robin: yes, once every live callee answered.  Asynchronous: no, the deadline stands; a bidder
+        stays bound to the auction it bids in until that deadline (Sec. 4: it bids in one external auction at
+        a time, and its own auctions close after it), and it cannot know of an earlier clearing."""
+        return self.sync is Sync.ROUND_ROBIN
+
     def invitations(self, offer: tuple[str, ...]) -> dict[str, Any]:
         """What this trader's call for bids on ``offer`` adds to the tasks (a RoboTrader's contracts:
         bundles, swaps, pairs; none for the OpTrader)."""

@@ -102,6 +102,16 @@ class Team:
         """Everyone but ``name``."""
         return tuple(n for n in self.members if n != name)
 
+    def bidders(self, name: str) -> tuple[str, ...]:
+        """The rovers but ``name``: whom ``name``'s calls for bids go to (the OpTrader never buys).
+
+        Examples
+        --------
+        >>> Team(("r1", "r2")).bidders("r1"), Team(("r1", "r2")).bidders(OPTRADER)
+        (('r2',), ('r1', 'r2'))
+        """
+        return tuple(n for n in self.robots if n != name)
+
 
 @dataclass(frozen=True)
 class TurnRules:

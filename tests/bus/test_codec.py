@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from marsmarket.bus.codec import SCHEMA, CodecError, JsonCodec
-from marsmarket.market.messages import Award, Bid, CallForBids, Quiescent, YourTurn
+from marsmarket.market.messages import Award, Bid, CallForBids, Decline, Quiescent, YourTurn
 from marsmarket.problem import Task
 from marsmarket.stack.interfaces import ANY_ROVER, ExecEvent, ExecSpawn, Heartbeat, wire_types
 from marsmarket.stack.ports import PortValue
@@ -37,6 +37,19 @@ def test_market_messages_round_trip(a: str, b: str, n: int, prices: list[tuple[s
         Quiescent(n, a, n, b, blocked=True, turns=4, rounds=1),
     ):
         assert CODEC.decode(CODEC.encode(msg)) == msg
+
+
+def test_a_decline_and_a_call_with_reserves_round_trip_and_ill_sized_reserves_are_refused() -> None:
+    """A decline and a call whose reserves include a task not for sale (``-inf``) decode to equal messages; a
+    call whose reserves do not match its tasks (or are not numbers) is refused as undecodable."""
+    call = CallForBids(4, "r1", ("a", "b"), 8.5, bundles=(("a", "b"),), reserves=(3.5, -math.inf),
+                       bundle_reserves=(6.25,))  # fmt: skip
+    for msg in (call, Decline(4, "r2"), Decline(4, "r2", read=False)):
+        assert CODEC.decode(CODEC.encode(msg)) == msg
+    good = CODEC.encode(CallForBids(4, "r1", ("a", "b"), 8.5, reserves=(1.0, 2.0)))
+    for bad in (b'"reserves":[1.0]', b'"reserves":[1.0,"x"]', b'"reserves":[1.0,true]'):
+        with pytest.raises(CodecError):
+            CODEC.decode(good.replace(b'"reserves":[1.0,2.0]', bad))
 
 
 def test_layer_messages_round_trip_with_trees_enums_and_infinities() -> None:

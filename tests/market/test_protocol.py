@@ -166,10 +166,15 @@ def test_only_rovers_invite_exchanges_and_only_auctions_number_their_awards() ->
 
 
 class _RoverAuctions(MarketMonitor):
-    """Keeps every closed auction of a rover (not the OpTrader)."""
+    """Keeps every closed auction of a rover (not the OpTrader) and the calls for bids delivered."""
 
     def __init__(self) -> None:
         self.records: list[object] = []
+        self.calls: dict[tuple[str, int], CallForBids] = {}
+
+    def on_message(self, session, env) -> None:  # type: ignore[no-untyped-def]
+        if isinstance(env.message, CallForBids):
+            self.calls[env.message.auctioneer, env.message.auction] = env.message
 
     def on_auction_close(self, session, record) -> None:  # type: ignore[no-untyped-def]
         if record.auctioneer != OPTRADER:
@@ -177,19 +182,24 @@ class _RoverAuctions(MarketMonitor):
 
 
 @pytest.mark.parametrize("mode", ["otnorm", "otrand"])
-def test_in_a_rovers_auction_every_bidder_prices_every_task_it_can_do(mode: str) -> None:
-    """A rover sells the single most profitable of all bids, so it asks for every price: each bid in its
-    auction prices each offered task the bidder can do (the OpTrader asks for only the MAPA lowest)."""
+def test_in_a_rovers_auction_every_bidder_prices_every_task_it_can_do_below_the_reserve(mode: str) -> None:
+    """A rover sells the single most profitable bid below its reserve, which its call announces: each bid in
+    its auction prices, of the offered tasks the bidder can do, exactly those whose price is below the announced
+    reserve (recomputed here from the rover's own schedule), and a rover with none declines."""
     mon = _RoverAuctions()
-    s = MarketSession(mars(0, rocks=10, rovers=3), mode, 2, seed=0, monitor=mon)
+    s = MarketSession(mars(0, rocks=20, rovers=4), mode, 2, seed=0, monitor=mon)
     s.run()
     p = s.problem
-    multi = [r for r in mon.records if any(len(b.prices) > 1 for b in r.bids.values())]  # type: ignore[attr-defined]
-    assert multi, "no rover auction drew a bid on two tasks"
+    assert any(r.bids for r in mon.records) and any(r.declined for r in mon.records)  # type: ignore[attr-defined]
     for rec in mon.records:
+        call = mon.calls[rec.auctioneer, rec.auction]  # type: ignore[attr-defined]
+        reserve = dict(zip(call.tasks, call.reserves, strict=True))
+        assert set(reserve) == set(rec.offered) and all(v > 0 for v in reserve.values())  # type: ignore[attr-defined]
         for bidder, bid in rec.bids.items():  # type: ignore[attr-defined]
             able = {t for t in rec.offered if p.capable[p.rover_index[bidder], p.task_index[t]]}  # type: ignore[attr-defined]
-            assert {t for t, _ in bid.prices} == able
+            assert {t for t, _ in bid.prices} <= able
+            assert all(price < reserve[t] for t, price in bid.prices)
+        assert not set(rec.bids) & rec.declined  # type: ignore[attr-defined]
 
 
 class _DeclaredDeadByMistake(MarketMonitor):

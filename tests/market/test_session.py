@@ -34,11 +34,17 @@ def test_nrta_holds_ceil_tasks_over_mapa_auctions(mapa: int) -> None:
 @pytest.mark.parametrize("mode", [m.value for m in Mode])
 @pytest.mark.parametrize("mapa", [1, 3, 6])
 def test_every_mode_allocates_every_task_once(mode: str, mapa: int) -> None:
-    """Each mode reaches quiescence with each task on exactly one route and a balanced ledger."""
+    """Each mode reaches quiescence with each task on exactly one route and a balanced ledger; fault-free, each
+    auction clears one round trip after its call (every callee answers), or at once when it calls nobody."""
     p = mars(1, rocks=20, rovers=4)
-    res = run_market(p, mode, mapa, seed=1)
+    s = MarketSession(p, mode, mapa, seed=1, keep_records=True)
+    res = s.run()
     assert res.quiescent and res.ledger_balanced and _all_once(p, res)
-    assert res.auction_time >= res.auctions * 8.0
+    latency = s.config.latency
+    spans = [r.closed_at - r.opened_at for r in s.records if r.closed_at is not None]
+    assert len(spans) == res.auctions
+    assert all(abs(span - (2 * latency if r.called else 0.0)) < 1e-9 for span, r in zip(spans, s.records, strict=True))
+    assert res.auction_time >= sum(spans) - 1e-9
 
 
 def test_same_seed_same_plan_bit_for_bit() -> None:

@@ -8,7 +8,7 @@ from typing import Any
 from marsmarket.bus.codec import JsonCodec
 from marsmarket.bus.sim import Faults
 from marsmarket.market import MarketMonitor, MarketSession
-from marsmarket.market.messages import WIRE_TYPES, Bid, CallForBids, TaskData, TaskQuery
+from marsmarket.market.messages import WIRE_TYPES, Bid, CallForBids, Decline, TaskData, TaskQuery
 from marsmarket.market.turns import OPTRADER
 from marsmarket.scenarios import mars
 
@@ -66,7 +66,7 @@ def test_a_rover_named_tasks_it_does_not_know_asks_and_learns_them() -> None:
     s.bus.send(op.name, rover.name, call)
     while s.sim.step():
         pass
-    assert [type(m) for m in seen.delivered] == [CallForBids, TaskQuery, TaskData]
+    assert [type(m) for m in seen.delivered] == [CallForBids, Decline, TaskQuery, TaskData]  # it knows none: no bid
     assert rover.atlas.ids == list(ids)
     s.bus.send(op.name, rover.name, call)
     while s.sim.step():

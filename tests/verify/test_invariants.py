@@ -11,6 +11,7 @@ from dataclasses import replace
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from plants import announce_no_reserves
 
 import marsmarket.market.contracts as contracts
 import marsmarket.market.optrader as optrader
@@ -251,6 +252,7 @@ def test_planted_reserve_without_epsilon_is_caught_as_too_little_gain(monkeypatc
         return orig(bids, {t: r + EPS for t, r in reserves.items()}, *rest)  # type: ignore[arg-type]
 
     monkeypatch.setattr(contracts, "clear_robotrader", lax)
+    announce_no_reserves(monkeypatch)
     mon = MarketInvariants()
     config = MarketConfig(epsilon=EPS, scheduler=SchedulerSpec("insertion"), max_rounds=200)
     MarketSession(mars(0, rocks=12, rovers=3), "otrand", 1, config=config, monitor=mon).run()
@@ -382,7 +384,7 @@ def test_planted_bid_missing_a_quoted_task_is_reported_for_that_task(monkeypatch
     assert named and named <= dropped
 
 
-def test_planted_auction_counting_a_bid_of_no_bidder_is_caught() -> None:
+def test_planted_auction_counting_a_bid_of_no_bidder_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
     """An auction whose record counts a bid of the auctioneer itself, or of a party that is no rover, is caught."""
 
     class SeesBadBidders(MarketInvariants):
@@ -394,6 +396,7 @@ def test_planted_auction_counting_a_bid_of_no_bidder_is_caught() -> None:
             super().on_auction_close(session, record)
 
     p = mars(0, rocks=6, rovers=3)
+    announce_no_reserves(monkeypatch)  # so that rovers' auctions draw bids too
     mon = SeesBadBidders()
     MarketSession(p, "otnorm", 1, config=FAST, monitor=mon).run()
     wrong = {v.rover for v in mon.violations if v.kind == "bid"}

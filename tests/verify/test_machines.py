@@ -7,6 +7,7 @@ import math
 
 import pytest
 from hypothesis import settings
+from plants import announce_no_reserves
 
 import marsmarket.market.contracts as contracts
 from marsmarket.bus.sim import Faults
@@ -121,6 +122,7 @@ def test_the_machines_monitor_stops_at_the_step_that_breaks_a_rule(monkeypatch: 
         return orig(bids, {t: math.inf for t in reserves}, *rest)  # type: ignore[arg-type]
 
     monkeypatch.setattr(contracts, "clear_robotrader", no_reserve)
+    announce_no_reserves(monkeypatch)
     m = _machine()
     with pytest.raises(InvariantViolation, match="reserve"):
         for _ in range(40):

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import pytest
+from plants import announce_no_reserves
 
 import marsmarket.market.bundles as bundles
 import marsmarket.market.contracts as contracts
@@ -175,6 +176,20 @@ def test_planted_bid_on_a_task_the_rover_cannot_do_is_a_bid_capability_violation
     p = _drill()
     v = _first(p, "nrta", 2)
     assert (v.kind, v.rover, v.task) == ("bid_capability", "r2", p.tasks[0].id)
+
+
+@planted("decline")
+def test_planted_rover_declining_what_it_could_win_is_a_decline_violation(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A rover that answers the OpTrader's calls with a decline though it can do the tasks offered (its prices
+    are below the unbounded reserve) is reported at its first such decline."""
+    honest = RoboTrader._prices
+
+    def shirks(self: RoboTrader, call: CallForBids) -> dict[str, Any]:
+        return {"prices": ()} if self.name == "r2" else honest(self, call)
+
+    monkeypatch.setattr(RoboTrader, "_prices", shirks)
+    v = _first(P, "nrta", 1)
+    assert (v.kind, v.rover) == ("decline", "r2")
 
 
 @planted("bid_price")
@@ -344,6 +359,7 @@ def test_planted_rover_selling_two_tasks_in_one_auction_is_a_robot_awards_violat
         return award
 
     monkeypatch.setattr(contracts.SingleTask, "sell", sells_more)
+    announce_no_reserves(monkeypatch)  # so that the winner's bid has more than the task it wins
     assert _first(P3, "otnorm", initial=_far(P3)).kind == "robot_awards"
 
 
@@ -359,6 +375,7 @@ def test_planted_rover_selling_at_or_above_its_reserve_is_a_reserve_violation(
 ) -> None:
     """A rover selling to the cheapest bid whatever its reserve is reported at its first sale that does not pay."""
     monkeypatch.setattr(contracts, "clear_robotrader", _below_any_reserve)
+    announce_no_reserves(monkeypatch)
     v = _first(P3, "otnorm", initial=_far(P3))
     assert v.kind == "reserve" and ">= its reserve" in v.message
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import pytest
+from plants import announce_no_reserves
 
 import marsmarket.market.contracts as contracts
 from marsmarket.market import MarketConfig, MarketSession
@@ -28,6 +29,7 @@ def _below_any_reserve(
 def test_planted_skipped_reserve_check_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
     """A RoboTrader selling at or above its reserve is caught."""
     monkeypatch.setattr(contracts, "clear_robotrader", _below_any_reserve)
+    announce_no_reserves(monkeypatch)
     mon = MarketInvariants()
     cfg = MarketConfig(scheduler=SchedulerSpec("insertion"), max_rounds=200)  # such sales never end by themselves
     MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1, config=cfg, monitor=mon).run()
@@ -42,6 +44,7 @@ def test_a_sale_that_does_not_pay_is_caught_by_its_estimate_and_its_real_travel(
     the estimated cost by no more than epsilon is caught as such; with WHISTLING prices (reserves not
     recomputed by the monitor) the real travel of each trade is still checked and the losing ones caught."""
     monkeypatch.setattr(contracts, "clear_robotrader", _below_any_reserve)
+    announce_no_reserves(monkeypatch)
     mon = MarketInvariants()
     cfg = MarketConfig(pricing=pricing, max_rounds=3)
     MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1, config=cfg, monitor=mon).run()
