@@ -101,7 +101,7 @@ class CallForBids:
     def __post_init__(self) -> None:
         for name, values, of in (("reserves", self.reserves, self.tasks), ("bundle_reserves", self.bundle_reserves,
                                                                            self.bundles)):  # fmt: skip
-            if values and (len(values) != len(of) or not all(_number(v) for v in values)):
+            if values and (len(values) != len(of) or not set(map(type, values)) <= _NUMBERS):
                 raise ValueError(f"{name} must be one number for each of the {len(of)} offered, got {values!r}")
 
 
@@ -357,9 +357,8 @@ Message = (
 Key = tuple[int, str, int]
 
 
-def _number(value: object) -> bool:
-    """Whether ``value`` is an int or a float (a bool is not a reserve)."""
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+#: The types a reserve may have (a bool is no reserve).
+_NUMBERS = frozenset({int, float})
 
 
 #: The market's message types, for a wire format (:class:`~marsmarket.bus.codec.JsonCodec`).

@@ -93,6 +93,8 @@ class RoboTrader(ExchangeContracts, MarketTrader):
         self._retry_at = -1.0
         self._open_at: float | None = None
         self.awaiting: dict[str, Pending] = {}  # swap / pair award id -> what comes back
+        # its last call's reserves: (scheduler version, offer, task id -> reserve), reused at clearing if unchanged
+        self._announced: tuple[int, tuple[str, ...], dict[str, float]] | None = None
 
     def holdings(self) -> tuple[str, ...]:
         ids = self.atlas.ids
@@ -163,6 +165,8 @@ class RoboTrader(ExchangeContracts, MarketTrader):
         mine = [index[t] for t in offer if index.get(t, -1) in held]
         saving = dict(zip(mine, scheduler.removal_savings(mine).tolist(), strict=True))
         fields["reserves"] = tuple(saving.get(index.get(t, -1), -np.inf) for t in offer)
+        ids = self.atlas.ids
+        self._announced = (scheduler.version, offer, {ids[j]: v for j, v in saving.items()})
         if offered_bundles := fields.get("bundles", ()):
             fields["bundle_reserves"] = tuple(
                 scheduler.bundle_saving([index[t] for t in b]) if all(index.get(t, -1) in held for t in b) else -np.inf
@@ -423,8 +427,13 @@ class RoboTrader(ExchangeContracts, MarketTrader):
                 del rec.bids[bidder]
         index = self.atlas.index
         held = set(self.scheduler.route)
-        mine = [t for t in rec.offered if index.get(t, -1) in held]
-        rec.reserves = dict(zip(mine, self.scheduler.removal_savings([index[t] for t in mine]).tolist(), strict=True))
+        announced = self._announced
+        if announced is not None and announced[0] == self.scheduler.version and announced[1] == rec.offered:
+            rec.reserves = dict(announced[2])  # its schedule did not change since the call: the same reserves
+        else:
+            mine = [t for t in rec.offered if index.get(t, -1) in held]
+            saving = self.scheduler.removal_savings([index[t] for t in mine]).tolist()
+            rec.reserves = dict(zip(mine, saving, strict=True))
         rec.bundle_reserves = {
             b: self.scheduler.bundle_saving([index[t] for t in b])
             for b in rec.bundles
