@@ -249,8 +249,8 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
         self.timers: dict[str, RetransmitTimer] = {}
         self._announce: dict[str, int] = {}
         self._settled: Callable[[], None] | None = None
-        self.told = Told(self.team.bidders(name))  # which bidders know which of the tasks its calls named
-        self._bidders = self.team.bidders(name)  # whom its calls go to
+        self.told = Told(self.team.peers(name))  # which peers know which of the tasks its calls named
+        self._bidders = frozenset(self.team.bidders(name))  # whom its calls wait for
         self.bus.register(name, self.receive)
 
     # ------------------------------------------------------------ status
@@ -496,14 +496,15 @@ class Trader(TokenRing, QuiescenceAnnouncer, StableStorage):
             told = self.told
             told.call(rec.auction, offered)
             made: dict[tuple[str, ...], CallForBids] = {(): call}  # one message per set of data to bring (most: none)
-            for peer in self._bidders:  # the OpTrader never buys: a call goes to the rovers
+            for peer in self.team.peers(self.name):
                 if peer not in self.down:
                     untold = told.untold(peer, offered)  # the data goes with the call that first brings a task
                     msg = made.get(untold)
                     if msg is None:
                         msg = made[untold] = replace(call, info=self.task_data(untold))
                     self.send(peer, msg)
-                    called.append(peer)
+                    if peer in self._bidders:  # the OpTrader never buys: it is told, not waited for
+                        called.append(peer)
         rec.called = tuple(called)
         rec.waiting = set(called)
         self.observer.on_auction_open(self, rec)

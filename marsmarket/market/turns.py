@@ -103,7 +103,7 @@ class Team:
         return tuple(n for n in self.members if n != name)
 
     def bidders(self, name: str) -> tuple[str, ...]:
-        """The rovers but ``name``: whom ``name``'s calls for bids go to (the OpTrader never buys).
+        """The rovers but ``name``: whom ``name``'s calls for bids wait for (the OpTrader never buys).
 
         Examples
         --------

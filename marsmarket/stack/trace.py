@@ -86,12 +86,13 @@ class Trace(ExecutiveObserver, RoverObserver, OpTraderObserver):
     def add_record(self, rec: AuctionRecord) -> None:
         """Auction, bid and award events of one cleared auction."""
         self.add(rec.opened_at, "auction", auction=rec.auction, auctioneer=rec.auctioneer, offered=len(rec.offered))
+        cleared = rec.closes_at if rec.closed_at is None else rec.closed_at  # it clears once the answers are in
         for bidder in sorted(rec.bids):
             bid = rec.bids[bidder]
-            self.add(rec.closes_at, "bid", auction=rec.auction, auctioneer=rec.auctioneer, bidder=bidder,
+            self.add(cleared, "bid", auction=rec.auction, auctioneer=rec.auctioneer, bidder=bidder,
                      tasks=len(bid.prices))  # fmt: skip
         for a in rec.awards:
-            self.add(rec.closes_at, "award", auction=rec.auction, seller=a.seller, buyer=a.buyer, task=a.task,
+            self.add(cleared, "award", auction=rec.auction, seller=a.seller, buyer=a.buyer, task=a.task,
                      price=_r(a.price))  # fmt: skip
 
     def add_refusal(self, t: float, seller: str, buyer: str, task: str, award: str) -> None:

@@ -56,7 +56,7 @@ class _Calls(MarketMonitor):
 
 def test_an_auction_every_callee_answers_clears_one_round_trip_after_its_call() -> None:
     """Fault-free in turns, every rover called answers (a bid or a decline) and each auction clears one round
-    trip after it opened, long before its deadline; the OpTrader is never called (it never buys)."""
+    trip after it opened, long before its deadline; the OpTrader is told but not waited for (it never buys)."""
     s = MarketSession(mars(0, rocks=12, rovers=3), "otnorm", 1, seed=0, keep_records=True)
     assert s.run().quiescent
     lat = s.config.latency
