@@ -49,13 +49,17 @@ def test_poses_at_two_hertz_from_quiescence_until_the_end() -> None:
 
 
 def test_headings_follow_the_direction_of_travel() -> None:
-    """Between two pose lines a moving rover's displacement points along its heading."""
+    """Between two pose lines a moving rover's displacement points along its heading, unless its route changed in
+    between (a re-plan while driving turns it there: with auctions that clear as soon as the bids are in, a
+    re-auction after a death can re-route a rover within one pose period)."""
     _, _, tf = _mission()
     poses = tf.of("pose")
+    routes = tf.of("route")
     checked = 0
     for a, b in itertools.pairwise(poses):
         for r, (x1, y1, _) in a["rovers"].items():
-            if r in b["rovers"]:
+            replanned = any(e["rover"] == r and a["t"] < e["t"] <= b["t"] for e in routes)
+            if r in b["rovers"] and not replanned:
                 x2, y2, h = b["rovers"][r]
                 if math.hypot(x2 - x1, y2 - y1) > 0.3:  # driving, not turning at a rock
                     d = math.degrees(math.atan2(y2 - y1, x2 - x1))
