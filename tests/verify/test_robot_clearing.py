@@ -9,6 +9,7 @@ import pytest
 import marsmarket.market.contracts as contracts
 from marsmarket.market import MarketConfig, MarketSession
 from marsmarket.market.messages import Bid
+from marsmarket.problem import Problem, Rover, Task
 from marsmarket.scenarios import mars
 from marsmarket.scheduling.scheduler import SchedulerSpec
 from marsmarket.verify import MarketInvariants
@@ -73,3 +74,55 @@ def test_a_rover_selling_a_task_it_does_not_hold_is_caught() -> None:
     assert not mon.violations
     mon.on_auction_close(s, rec)
     assert [v.kind for v in mon.violations] == ["award"]
+
+
+NEAR = Problem(
+    (Rover("a", 0, 0), Rover("b", 9, 0)), (Task("t", 0.25, 0), Task("v", 0.5, 0.1), Task("u", 9.5, 0)), name="near"
+)
+
+
+def _reserve_kinds(reserve_over_saving: float | None, bundle: bool = False) -> list[str]:
+    """After an honest run on NEAR, the reserve violations of a made-up sale by a to b at half its splice saving
+    of its first task (``bundle``: of all its tasks as one bundle), the auction recording the saving plus
+    ``reserve_over_saving`` as the reserve (None: no reserve)."""
+    from marsmarket.market.messages import Award
+    from marsmarket.market.protocol import AuctionRecord
+
+    mon = MarketInvariants()
+    s = MarketSession(NEAR, "otnorm", 1, config=MarketConfig(scheduler=SchedulerSpec("insertion")), monitor=mon)
+    s.run()
+    assert mon.violations == []
+    seller = next(r for r in s.robots if r.name == "a")
+    k, route = NEAR.rover_index["a"], list(seller.scheduler.route)
+    sold = route if bundle else route[:1]
+    tasks = tuple(NEAR.tasks[j].id for j in sold)
+    assert len(tasks) == (2 if bundle else 1)
+    saving = NEAR.route_cost(k, route) - NEAR.route_cost(k, [j for j in route if j not in sold])
+    assert 0 < saving < 1.0
+    price = saving / 2
+    bids = {"b": Bid(99, "b", ((tasks[0], price),))}
+    rec = AuctionRecord(99, "a", s.sim.now, s.sim.now + 8.0, tasks, bids=bids, bundles=(tasks,) if bundle else ())
+    if reserve_over_saving is not None:
+        (rec.bundle_reserves if bundle else rec.reserves)[tasks if bundle else tasks[0]] = saving + reserve_over_saving
+    rec.awards.append(Award("a#99", 99, "a", "b", tasks[0], price, bundle=tasks[1:]))
+    mon.on_auction_close(s, rec)
+    return [v.message for v in mon.violations if v.kind == "reserve"]
+
+
+@pytest.mark.parametrize("bundle", [False, True])
+def test_a_recorded_reserve_off_the_splice_saving_by_over_a_nanosecond_is_reported_under_one_second(
+    bundle: bool,
+) -> None:
+    """Under 1 s the recorded reserve of a task or a bundle may differ from its splice saving by 1e-9 s of
+    rounding, no more: 0.5e-9 s off is no reserve violation, 1.5e-9 s off is one."""
+    assert _reserve_kinds(0.5e-9, bundle) == []
+    found = _reserve_kinds(1.5e-9, bundle)
+    assert len(found) == 1 and "recorded reserve" in found[0]
+
+
+@pytest.mark.parametrize("bundle", [False, True])
+def test_a_sale_with_no_recorded_reserve_is_reported_as_not_under_its_reserve(bundle: bool) -> None:
+    """A rover's sale of a task or bundle its auction recorded no reserve for is reported twice: the reserve is
+    not the splice saving, and no price is under a reserve that is missing."""
+    found = _reserve_kinds(None, bundle)
+    assert len(found) == 2 and "recorded reserve -inf" in found[0] and ">= its reserve" in found[1]
