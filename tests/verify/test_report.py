@@ -150,3 +150,28 @@ def test_a_certificate_asked_for_without_a_budget_gets_the_budget_certify_defaul
     verify_files(tmp_path / "p.json", p, certify=True)
     default = inspect.signature(certify).parameters["time_limit"].default
     assert budgets == [default, default] and default == 10.0
+
+
+def test_the_report_s_travel_is_the_plan_s_route_travel_and_unknown_without_every_route() -> None:
+    """travel is the sum of the routes' travel times when every route is known, and None when one is not."""
+    from marsmarket.verify.report import verify_plan
+
+    p = Problem((Rover("r1", 0, 0, speed=2.0), Rover("r2", 9, 0)), (Task("a", 3, 4), Task("b", 9, 2)))
+    rep = verify_plan(p, Plan({"r1": ["a"], "r2": ["b"]}))
+    assert rep.travel == pytest.approx(5.0 / 2.0 + 2.0)
+    assert verify_plan(p, Plan({"r1": ["a", "b"], "zz": []})).travel is None
+
+
+def test_the_summary_shows_the_travel_for_a_constrained_scenario_or_a_vrplib_cost_claim_only() -> None:
+    """The summary line gives the travel beside the cost for a constrained scenario (alone enough) or a plan
+    claiming a VRPLIB Cost, not for a plain euclidean one; a report made by hand shows none unless told."""
+    from marsmarket.verify.report import VerifyReport, verify_plan
+
+    plain = Problem((Rover("r1", 0, 0),), (Task("a", 3, 4),))
+    shifted = Problem((Rover("r1", 0, 0, shift=(0, 100)),), (Task("a", 3, 4),))
+    assert shifted.constrained and shifted.metric == "euclidean" and not plain.constrained
+    plan = Plan({"r1": ["a"]})
+    assert "travel" not in verify_plan(plain, plan).summary()
+    assert "(travel 5 s)" in verify_plan(shifted, plan).summary()
+    assert "(travel 5 s)" in verify_plan(plain, plan, {"vrplib_cost": 5}).summary()
+    assert "travel" not in VerifyReport(True, (), 5.0, travel=5.0).summary()
