@@ -120,3 +120,15 @@ def test_route_costs_leave_out_a_route_naming_any_unknown_task() -> None:
     known = GOOD.routes["r1"]
     assert known and route_costs(P, Plan({"r1": [*known, "zz"]})) == {}
     assert route_costs(P, Plan({"r1": list(known)})) == {"r1": P.route_cost(0, [P.task_index[t] for t in known])}
+
+
+def test_a_vrplib_cost_claim_is_checked_against_the_recomputed_travel_without_service() -> None:
+    """A plan's VRPLIB Cost must be its total travel (service time not counted): the travel itself passes, the
+    cost with service is a claimed_cost violation, and a plan with an unknown route is not compared."""
+    p = Problem((Rover("r1", 0, 0, speed=2.0),), (Task("a", 3, 4, duration=1.0),))
+    plan = Plan({"r1": ["a"]})
+    assert check_plan(p, plan, {"vrplib_cost": 2.5}) == []
+    found = check_plan(p, plan, {"vrplib_cost": 3.5})
+    assert [v.kind for v in found] == ["claimed_cost"] and "recomputed travel 2.5 s" in found[0].message
+    unknown = check_plan(p, Plan({"r1": ["a"], "zz": []}), {"vrplib_cost": 3.5})
+    assert "claimed_cost" not in {v.kind for v in unknown}
