@@ -129,6 +129,20 @@ def test_a_tsplib_case_must_fail_exactly_when_the_reader_refuses_its_file() -> N
     assert seen == {True, False}
 
 
+def test_the_tsplib_class_plants_a_city_numbered_twice() -> None:
+    """Among the TSPLIB class's hostile files are ones numbering a city twice, refused as such by the reader."""
+    from marsmarket.errors import InputError
+    from marsmarket.formats.tsplib import load_tsplib
+
+    twice = 0
+    for argv, _ in cases("tsplib", 30, seed=1, directory=DIR):  # each case rewrites f.tsp: read it now
+        try:
+            load_tsplib(argv[1])
+        except InputError as exc:
+            twice += "appears twice" in str(exc)
+    assert twice >= 3
+
+
 def test_the_options_class_never_claims_a_valid_value_must_fail() -> None:
     """Some fuzzed option values are valid (no loss, duplication or delay: 0): their cases are not marked
     must-fail, and the CLI indeed accepts one (judged as a must-fail case it is a wrong status)."""
@@ -210,3 +224,21 @@ def test_the_size_class_oversizes_each_limit_as_an_option_of_every_command() -> 
     found = {(argv[0], a) for argv, must in cases("size", 80, seed=2, directory=DIR) if must
              for a in argv if a in ("--rocks", "--rovers")}  # fmt: skip
     assert found == {(c, o) for c in ("run", "solve", "compare", "scenario") for o in ("--rocks", "--rovers")}
+
+
+def test_a_region_case_the_region_reader_refuses_is_must_fail() -> None:
+    """Each region file the reader refuses (a repeated key, a malformed polygon, an unknown key, a range out of
+    bounds) is a must-fail case; the class also offers regions that are read and are not must-fail."""
+    from marsmarket.errors import InputError
+    from marsmarket.stack.region import load_region
+
+    seen = set()
+    for argv, must_fail in cases("region", 30, seed=1, directory=DIR):  # each case rewrites its file: read it now
+        try:
+            load_region(argv[argv.index("--region") + 1])
+            refused = False
+        except InputError:
+            refused = True
+        assert must_fail or not refused, argv
+        seen.add((refused, must_fail))
+    assert {(True, True), (False, False)} <= seen
