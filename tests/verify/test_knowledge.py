@@ -38,3 +38,18 @@ def test_a_start_at_the_position_of_a_told_task_is_no_leak() -> None:
     spot = (P.tasks[0].x, P.tasks[0].y)
     assert knowledge_leaks(reachable([P.rovers[0], P.tasks[0], spot]), P, {"a"}, P.rovers[0]) == []
     assert knowledge_leaks(reachable([P.rovers[0], spot]), P, set(), P.rovers[0]) == ["the start of r2"]
+
+
+@dataclass
+class _Cell:
+    x: float
+    y: int
+
+
+def test_an_object_with_an_integer_coordinate_is_not_read_as_a_position() -> None:
+    """A position is held as floats only: an object whose y is an integer (a grid cell, a counter) is no point,
+    as a pair with an integer is none, even where its values equal a rover's start."""
+    p = Problem((Rover("r1", 0.0, 0.0), Rover("r2", 12.5, 7.0)), (Task("a", 1.0, 1.0),))
+    assert knowledge_leaks(reachable([p.rovers[0], _Cell(12.5, 7)]), p, set(), p.rovers[0]) == []
+    assert knowledge_leaks(reachable([p.rovers[0], (12.5, 7)]), p, set(), p.rovers[0]) == []
+    assert knowledge_leaks(reachable([p.rovers[0], _Spot(12.5, 7.0)]), p, set(), p.rovers[0]) == ["the start of r2"]
