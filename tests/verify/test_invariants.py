@@ -521,3 +521,29 @@ def test_the_end_of_a_run_with_a_trader_down_is_judged_disturbed() -> None:
     s.kill(s.robots[0].name)
     s.result()  # the end, reported to the monitor again
     assert mon.disturbed
+
+
+def test_a_bid_on_a_call_received_at_its_closing_instant_is_no_violation(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A rover bids on a call that reaches it at the instant the call closes (only a later one is too late):
+    the monitor records that call's quote, so the rover's honest bid on it is no violation."""
+    from marsmarket.bus.base import Envelope
+    from marsmarket.market.messages import CallForBids
+    from marsmarket.verify.knowledge import told
+
+    p = mars(0, rocks=6, rovers=2)
+    mon = MarketInvariants()
+    s = MarketSession(p, "otnorm", 1, config=FAST, monitor=mon)
+    s.run()
+    assert mon.violations == []
+    seller, bidder = s.robots
+    task = p.tasks[seller.scheduler.route[0]].id
+    call = told(p, CallForBids(99, seller.name, (task,), s.sim.now))
+    sent: list[object] = []
+    monkeypatch.setattr(bidder, "send", lambda to, message: sent.append(message))
+    bidder.on_call(call)
+    [bid] = [m for m in sent if isinstance(m, Bid)]
+    now = s.sim.now
+    bids = mon.stats["bids"]
+    mon.on_message(s, Envelope(0, seller.name, bidder.name, call, now, now))
+    mon.on_message(s, Envelope(1, bidder.name, seller.name, bid, now, now))
+    assert mon.stats["bids"] == bids + 1 and mon.violations == []
