@@ -219,3 +219,21 @@ def test_the_healed_end_runs_finish_turns_turns(monkeypatch: pytest.MonkeyPatch)
     assert needed > 2
     monkeypatch.setattr(machines, "FINISH_TURNS", needed)
     _fault_free().teardown()
+
+
+def test_the_end_check_runs_the_market_on_a_healed_bus() -> None:
+    """The end check heals the bus before it runs the market out: a run begun on a lossy bus loses no message
+    after that point, and ends quiescent."""
+    m = MarketMachine()
+    config = MarketConfig(epsilon=0.01, scheduler=SchedulerSpec("insertion"))
+    m.start(problem=mars(0, rocks=6, rovers=3), mode=Mode("otnorm"), mapa=1, seed=0, bus=Faults(loss=0.6, seed=3),
+            config=config)  # fmt: skip
+    m.turn(k=2)
+
+    def lost() -> int:
+        return sum(n for key, n in m.model.stats.items() if key.startswith("dropped_"))
+
+    before = lost()
+    assert before > 0
+    m.teardown()
+    assert lost() == before
