@@ -261,3 +261,12 @@ def test_a_session_not_yet_started_reports_that_nothing_happened() -> None:
     assert s.announced is None and not s.done
     assert (res.auctions, res.turns, res.rounds, res.quiescent) == (0, 0, 0, False)
     assert sorted(s.op.holdings()) == sorted(p.task_index)
+
+
+def test_run_market_sells_one_task_an_auction_unless_told() -> None:
+    """run_market's default MAPA is 1 (the paper's one task per auction): the default run is the MAPA-1 run,
+    auction for auction, and not the MAPA-2 one, which needs fewer auctions."""
+    p = mars(0, rocks=8, rovers=3)
+    default, one, two = run_market(p), run_market(p, mapa=1), run_market(p, mapa=2)
+    assert (default.plan, default.auctions, default.turns) == (one.plan, one.auctions, one.turns)
+    assert two.auctions < one.auctions
