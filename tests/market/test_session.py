@@ -270,3 +270,23 @@ def test_run_market_sells_one_task_an_auction_unless_told() -> None:
     default, one, two = run_market(p), run_market(p, mapa=1), run_market(p, mapa=2)
     assert (default.plan, default.auctions, default.turns) == (one.plan, one.auctions, one.turns)
     assert two.auctions < one.auctions
+
+
+def test_a_step_runs_the_clock_to_the_next_auction_s_close_and_no_further() -> None:
+    """Each step of a fault-free run closes exactly one auction, until the last, which closes none and ends it."""
+    s = MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1)
+    closed = []
+    more = True
+    while more:
+        before = s.closed
+        more = s.step()
+        closed.append(s.closed - before)
+    assert s.done and closed == [1] * (len(closed) - 1) + [0] and s.closed == len(closed) - 1 > 1
+
+
+def test_a_step_says_the_run_is_over_when_the_clock_has_nothing_left_to_run() -> None:
+    """With every trader crashed nothing is left to happen: step() reports the run over, though it never ended."""
+    s = MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1)
+    for name in list(s.traders):
+        s.kill(name)
+    assert s.step() is False and not s.done
