@@ -128,3 +128,24 @@ def test_bundle_contracts_run_the_same_over_a_wire_format() -> None:
     plain = MarketSession(p, "otnorm", 3, config=BOTH).run()
     wired = MarketSession(p, "otnorm", 3, config=BOTH, codec=JsonCodec(WIRE_TYPES)).run()
     assert wired.plan == plain.plan and wired.quiescent
+
+
+def test_a_refused_bundle_of_three_comes_back_at_its_exact_joint_insertion() -> None:
+    """A seller whose bundle of three tasks is refused puts all three back at once where together they cost
+    least (the bundle's exact insertion cost), not one by one, which here costs more."""
+    tasks = (Task("x", 7, 18), Task("y", 3, 10), Task("a", 0, 0), Task("b", 0, 20), Task("c", 17, 0))
+    p = Problem((Rover("r1", 0, 0), Rover("r2", 50, 50)), tasks)
+    config = MarketConfig(contracts="bundle", scheduler=sched.SchedulerSpec("insertion"))
+    seller, twin = (MarketSession(p, "otnorm", 1, config=config).robots[0] for _ in range(2))
+    for r in (seller, twin):
+        r.learn(p.tasks, None)
+        r.scheduler.add(0)
+        r.scheduler.add(1)
+    before = p.route_cost(0, list(seller.scheduler.route))
+    joint = seller.scheduler.bundle_cost([2, 3, 4])
+    seller.take_back(Award("r1#1", 1, "r1", "r2", "a", 30.0, bundle=("b", "c")))
+    for j in (2, 3, 4):
+        twin.scheduler.add(j)
+    after = p.route_cost(0, list(seller.scheduler.route))
+    assert sorted(seller.scheduler.route) == [0, 1, 2, 3, 4] and after - before == pytest.approx(joint)
+    assert p.route_cost(0, list(twin.scheduler.route)) > after + 1.0
