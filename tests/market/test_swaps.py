@@ -324,3 +324,21 @@ def test_best_swap_is_the_most_profitable_offer_on_a_held_task(raw: dict, side: 
         return
     top = min(gains, key=lambda g: (-g[0], g[1], g[2], g[3]))
     assert best == (top[3], top[1], top[2], top[4], top[0])
+
+
+def test_a_swap_offer_naming_a_task_the_seller_never_heard_of_is_ignored() -> None:
+    """A seller weighing the swap offers of an auction passes over one that would give it a task it knows
+    nothing of (it cannot price its side), and still sells the sound offer beside it."""
+    from marsmarket.market.protocol import AuctionRecord
+    from marsmarket.market.swaps import SWAP
+
+    p = mars(3, rocks=6, rovers=2)
+    s = MarketSession(p, "otnorm", 1, config=MarketConfig(contracts="swap"))
+    seller = s.robots[0]
+    seller.learn(p.tasks, None)
+    seller.scheduler.add(0)
+    task, give = p.tasks[0].id, p.tasks[1].id
+    bid = Bid(1, "r2", (), swaps=((task, "no-such-rock", -1e6), (task, give, -1e6)))
+    rec = AuctionRecord(1, seller.name, 0.0, 8.0, (task,), bids={"r2": bid}, swaps=True)
+    sale = SWAP.best(seller, rec)
+    assert sale is not None and sale.terms[:3] == ("r2", task, give)
