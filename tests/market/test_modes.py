@@ -116,3 +116,12 @@ def test_an_unknown_market_rule_is_refused_naming_its_field(field: str) -> None:
     with pytest.raises(InputError, match="must be one of") as info:
         MarketConfig(**{field: "nope"})  # type: ignore[arg-type]
     assert info.value.field == field
+
+
+@pytest.mark.parametrize("mode", list(Mode))
+def test_only_options_set_away_from_the_paper_are_called_unused(mode: Mode) -> None:
+    """unused_in names an option only when it is set away from the paper's and changes nothing: the paper's
+    own settings are never called unused, and other contracts only in the modes without robot auctions."""
+    assert MarketConfig().unused_in(mode, 1) == MarketConfig().unused_in(mode, 3) == ()
+    swap = MarketConfig(contracts="swap").unused_in(mode, 3)
+    assert ("contracts" in swap) == (mode in (Mode.NRTA, Mode.BASELINE))
