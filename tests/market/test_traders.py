@@ -189,3 +189,15 @@ def test_a_rover_restarted_outside_the_round_robin_ring_never_regenerates_the_to
     s.bus.set_radio(r.name, False)  # no token or announcement reaches it: only its own timers act
     s.sim.run_until(s.sim.now + 3 * r.regenerate_after())
     assert r.seen is None and r.last_token is None and r.holding is None
+
+
+def test_a_rover_outside_the_round_robin_ring_arms_no_watchdog_at_the_market_s_start() -> None:
+    """Round-robin NRTA (the ring is the OpTrader alone): a rover that hears nothing from the market's start on
+    never starts a token of its own; in the asynchronous market, where every trader watches, it does."""
+    for sync, regenerates in (("round-robin", False), ("async", True)):
+        s = MarketSession(mars(0, rocks=6, rovers=3), "nrta", 1, config=MarketConfig(sync=sync))
+        r = s.robots[0]
+        s.bus.set_radio(r.name, False)  # no token or announcement reaches it: only its own timers act
+        s.start()
+        s.sim.run_until(s.sim.now + 3 * r.regenerate_after())
+        assert (r.last_token is not None) == regenerates, sync
