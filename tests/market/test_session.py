@@ -290,3 +290,13 @@ def test_a_step_says_the_run_is_over_when_the_clock_has_nothing_left_to_run() ->
     for name in list(s.traders):
         s.kill(name)
     assert s.step() is False and not s.done
+
+
+def test_a_run_stopped_by_its_round_cap_reports_the_rounds_and_turns_the_token_made() -> None:
+    """A run cut short by max_rounds (no quiescence announced) still counts what its token did: as many rounds
+    as the cap, a turn for each trader in each."""
+    for cap in (1, 3):
+        s = MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1, config=MarketConfig(max_rounds=cap))
+        result = s.run()
+        assert not result.quiescent and s.announced is None
+        assert (result.rounds, result.turns) == (cap, cap * (len(s.robots) + 1))
