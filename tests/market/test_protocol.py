@@ -246,3 +246,18 @@ def test_every_change_of_an_outbox_and_only_a_change_is_reported_as_the_traders_
     t.outbox.pop("nobody's award", None)
     t.outbox.pop(b.award)
     assert seen == [("r2",), ("r2", OPTRADER), (OPTRADER,), ()]
+
+
+def test_a_timer_armed_before_a_crash_never_fires_after_the_restart() -> None:
+    """A crash kills a trader's timers for good: one armed before it does not fire once the trader is back,
+    while a timer armed after the restart does."""
+    s = MarketSession(mars(0, rocks=4, rovers=2), "otnorm", 1)
+    s.start()
+    r = s.robots[0]
+    fired: list[str] = []
+    r.after(5.0, lambda: fired.append("before"))
+    s.kill(r.name)
+    s.revive(r.name)
+    r.after(5.0, lambda: fired.append("after"))
+    s.sim.run_until(s.sim.now + 10.0)
+    assert fired == ["after"]
