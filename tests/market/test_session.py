@@ -300,3 +300,13 @@ def test_a_run_stopped_by_its_round_cap_reports_the_rounds_and_turns_the_token_m
         result = s.run()
         assert not result.quiescent and s.announced is None
         assert (result.rounds, result.turns) == (cap, cap * (len(s.robots) + 1))
+
+
+def test_a_run_reports_the_wall_time_it_took_not_more() -> None:
+    """The result's wall time is the time the run took: at least 0 and at most the time measured around it."""
+    import time
+
+    s = MarketSession(mars(0, rocks=4, rovers=2), "otnorm", 1)
+    t0 = time.perf_counter()
+    result = s.run()
+    assert 0.0 <= result.wall_time <= time.perf_counter() - t0
