@@ -267,3 +267,52 @@ def test_a_session_not_yet_started_reports_that_nothing_happened() -> None:
     assert s.announced is None and not s.done
     assert (res.auctions, res.turns, res.rounds, res.quiescent) == (0, 0, 0, False)
     assert sorted(s.op.holdings()) == sorted(p.task_index)
+
+
+def test_run_market_sells_one_task_an_auction_unless_told() -> None:
+    """run_market's default MAPA is 1 (the paper's one task per auction): the default run is the MAPA-1 run,
+    auction for auction, and not the MAPA-2 one, which needs fewer auctions."""
+    p = mars(0, rocks=8, rovers=3)
+    default, one, two = run_market(p), run_market(p, mapa=1), run_market(p, mapa=2)
+    assert (default.plan, default.auctions, default.turns) == (one.plan, one.auctions, one.turns)
+    assert two.auctions < one.auctions
+
+
+def test_a_step_runs_the_clock_to_the_next_auction_s_close_and_no_further() -> None:
+    """Each step of a fault-free run closes exactly one auction, until the last, which closes none and ends it."""
+    s = MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1)
+    closed = []
+    more = True
+    while more:
+        before = s.closed
+        more = s.step()
+        closed.append(s.closed - before)
+    assert s.done and closed == [1] * (len(closed) - 1) + [0] and s.closed == len(closed) - 1 > 1
+
+
+def test_a_step_says_the_run_is_over_when_the_clock_has_nothing_left_to_run() -> None:
+    """With every trader crashed nothing is left to happen: step() reports the run over, though it never ended."""
+    s = MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1)
+    for name in list(s.traders):
+        s.kill(name)
+    assert s.step() is False and not s.done
+
+
+def test_a_run_stopped_by_its_round_cap_reports_the_rounds_and_turns_the_token_made() -> None:
+    """A run cut short by max_rounds (no quiescence announced) still counts what its token did: as many rounds
+    as the cap, a turn for each trader in each."""
+    for cap in (1, 3):
+        s = MarketSession(mars(0, rocks=8, rovers=3), "otnorm", 1, config=MarketConfig(max_rounds=cap))
+        result = s.run()
+        assert not result.quiescent and s.announced is None
+        assert (result.rounds, result.turns) == (cap, cap * (len(s.robots) + 1))
+
+
+def test_a_run_reports_the_wall_time_it_took_not_more() -> None:
+    """The result's wall time is the time the run took: at least 0 and at most the time measured around it."""
+    import time
+
+    s = MarketSession(mars(0, rocks=4, rovers=2), "otnorm", 1)
+    t0 = time.perf_counter()
+    result = s.run()
+    assert 0.0 <= result.wall_time <= time.perf_counter() - t0
