@@ -23,6 +23,9 @@ from marsmarket.cli import main
 from marsmarket.formats.trace import read_trace
 
 SMALL = ["--rocks", "6", "--rovers", "3", "--auction-seconds", "0.1", "--timeout", "120"]
+#: A market that still trades at 0.3 s (auctions close when the bids are in: 6 rocks are quiescent in about
+#: 0.4 s of wall, 20 in about 1.5 s), so a fault at 0.3 s lands during trading, not after quiescence.
+TRADING = ["--rocks", "20", "--rovers", "3", "--auction-seconds", "0.1", "--timeout", "120"]
 MISSION = ["--rocks", "5", "--rovers", "3", "--auction-seconds", "0.1", "--execute", "--speed", "15",
            "--timeout", "180"]  # fmt: skip
 FAST_WATCH = ["--heartbeat-period", "0.5", "--heartbeat-timeout", "2"]  # a death noticed within 2 s
@@ -102,11 +105,11 @@ def test_fleet_with_a_team_directory_uses_its_keys_and_leaves_it_as_it_was(
 
 def test_kill_during_trading_resells_its_tasks(capsys: pytest.CaptureFixture[str]) -> None:
     """A rover SIGKILLed while the market trades: the survivors hold every task, each once."""
-    code, out = _json(capsys, "fleet", *SMALL, "--seed", "2", "--kill", "r2@0.3", *FAST_WATCH)
+    code, out = _json(capsys, "fleet", *TRADING, "--seed", "2", "--kill", "r2@0.3", *FAST_WATCH)
     assert code == 0 and out["quiescent"] and not out["unallocated"]
     assert [f["fault"] for f in out["faults_applied"]] == ["kill"]
     assert out["routes"]["r2"] == [] and "r2" in out["not_reported"]
-    _held_once(out, 6)
+    _held_once(out, 20)
     _gone(out)
 
 
@@ -138,12 +141,12 @@ def test_pause_during_execution_every_task_done_once(capsys: pytest.CaptureFixtu
 
 def test_a_restarted_rover_rejoins_from_its_journal(capsys: pytest.CaptureFixture[str]) -> None:
     """Killed while trading and started again at once: it rejoins with its journal, nothing held twice."""
-    code, out = _json(capsys, "fleet", *SMALL, "--seed", "2", "--kill", "r2@0.3", "--restart", "r2@0.8")
+    code, out = _json(capsys, "fleet", *TRADING, "--seed", "2", "--kill", "r2@0.3", "--restart", "r2@0.8")
     assert code == 0 and out["quiescent"] and not out["unallocated"]
     r2 = [p for p in out["processes"] if p["agent"] == "r2"]
     assert len(r2) == 2 and r2[0]["exit"] == "SIGKILL"
     assert r2[1].get("restored") and r2[1].get("exit") == 0
-    _held_once(out, 6)
+    _held_once(out, 20)
     _gone(out)
 
 

@@ -11,9 +11,9 @@ from marsmarket.scenarios import mars
 from marsmarket.stack import MissionOptions, plan_and_execute
 from marsmarket.stack.trace import write_trace
 
-#: The mission: field, mode and faults (r2 is the rover holding most rocks at quiescence).
-PROBLEM = mars(1, rocks=30, rovers=5)
-OPTIONS = MissionOptions(kill=(("r2", 60.0),), obstacles=4)
+#: The mission: field, mode and faults (r5 is the rover holding most rocks at quiescence).
+PROBLEM = mars(2, rocks=30, rovers=5)
+OPTIONS = MissionOptions(kill=(("r5", 60.0),), obstacles=4)
 
 
 @pytest.fixture(scope="session")

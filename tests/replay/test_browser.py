@@ -112,6 +112,7 @@ def test_replay_plays_in_chromium(browser: Any, mission_trace: tuple[Path, Trace
         g = browser.find_element(By.CSS_SELECTOR, f'[data-rover="{rover}"]')
         assert (float(g.get_attribute("data-x")), float(g.get_attribute("data-y"))) == pytest.approx((x, y), abs=1e-3)
         assert g.get_attribute("transform") == f"translate({x:g},{round(height - y, 3):g})"
-    dead = browser.find_element(By.CSS_SELECTOR, '[data-rover="r2"]')
+    (death,) = tf.of("death")
+    dead = browser.find_element(By.CSS_SELECTOR, f'[data-rover="{death["rover"]}"]')
     assert "dead" in (dead.get_attribute("class") or "")
     assert _errors(browser) == []
