@@ -27,7 +27,6 @@ included): durations do not depend on the order.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Collection, Sequence
 
 import numpy as np
@@ -35,8 +34,8 @@ import numpy as np
 from marsmarket.feasible import RoverTimes
 from marsmarket.scheduling.heuristics import DELTA
 from marsmarket.scheduling.routes import descend, edges_at, extended_matrix
-from marsmarket.scheduling.stop import MaxSamples, Progress
-from marsmarket.scheduling.whistling import BATCH, WhistlingParams
+from marsmarket.scheduling.stop import MaxSamples
+from marsmarket.scheduling.whistling import WhistlingParams, draw_until
 from marsmarket.timing import TIME_RTOL
 
 __all__ = ["timed_whistling"]
@@ -139,21 +138,11 @@ def _constructions(local: _Local, params: WhistlingParams, rng: np.random.Genera
         kept = [local.draw(int(budget or 0), params, rng, greedy=True)]
     else:
         greedy = local.draw(1, params, None)
-        kept = [greedy]
-        ok = greedy[:, 0] >= 0
-        best = float(local.length(greedy)[0]) if ok[0] else np.inf
-        progress = Progress(0, best, 0, time.perf_counter())
-        while not rule(progress):
-            batch = local.draw(BATCH if budget is None else min(BATCH, budget - progress.samples), params, rng)
-            feasible = batch[:, 0] >= 0
-            lengths = np.where(feasible, local.length(np.maximum(batch, 0)), np.inf)
-            for i in range(batch.shape[0]):
-                if i and rule(progress):
-                    break
-                kept.append(batch[i : i + 1])
-                better = lengths[i] < progress.best
-                best = min(progress.best, float(lengths[i]))
-                progress = Progress(progress.samples + 1, best, 0 if better else progress.idle + 1, progress.started)
+        best = float(local.length(greedy)[0]) if greedy[0, 0] >= 0 else np.inf
+        kept = draw_until(
+            rule, budget, greedy, best, lambda n: local.draw(n, params, rng),
+            lambda batch: np.where(batch[:, 0] >= 0, local.length(np.maximum(batch, 0)), np.inf),
+        )  # fmt: skip
     out = np.concatenate(kept)
     return out[out[:, 0] >= 0] if k else out
 

@@ -43,7 +43,7 @@ quality section of ``benchmarks/bench_market.py``):
 from __future__ import annotations
 
 import time
-from collections.abc import Collection, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -260,20 +260,46 @@ def _construct(m: np.ndarray, k: int, params: WhistlingParams, rng: np.random.Ge
     budget = params.samples(k) if rule is None else rule.budget
     if rule is None or isinstance(rule, MaxSamples):
         return np.concatenate((greedy, _draw(moves, int(budget or 0), rng)))
-    kept = [greedy]
-    best = float(_lengths(m, k, greedy)[0])
+    kept = draw_until(
+        rule, budget, greedy, float(_lengths(m, k, greedy)[0]),
+        lambda n: _draw(moves, n, rng), lambda batch: _lengths(m, k, batch),
+    )  # fmt: skip
+    return np.concatenate(kept)
+
+
+def draw_until(
+    rule: StoppingCriterion,
+    budget: int | None,
+    first: np.ndarray,
+    best: float,
+    draw: Callable[[int], np.ndarray],
+    lengths: Callable[[np.ndarray], np.ndarray],
+) -> list[np.ndarray]:
+    """``first`` (of length ``best``) and then constructions from ``draw(n)`` in batches of at most :data:`BATCH`
+    (and of what is left of ``budget``), ``rule`` asked before each one in order; ``lengths`` scores a batch.
+
+    Returns the kept constructions, one array per row (``first`` as given).
+
+    Examples
+    --------
+    >>> from marsmarket.scheduling.stop import MaxSamples
+    >>> rows = draw_until(MaxSamples(3), 3, np.zeros((1, 2)), 1.0, lambda n: np.ones((n, 2)), lambda b: b.sum(1))
+    >>> len(rows)
+    4
+    """
+    kept = [first]
     progress = Progress(0, best, 0, time.perf_counter())
     while not rule(progress):
-        batch = _draw(moves, BATCH if budget is None else min(BATCH, budget - progress.samples), rng)
-        lengths = _lengths(m, k, batch)
+        batch = draw(BATCH if budget is None else min(BATCH, budget - progress.samples))
+        scores = lengths(batch)
         for i in range(batch.shape[0]):
             if i and rule(progress):
                 break
             kept.append(batch[i : i + 1])
-            better = lengths[i] < progress.best
-            best = min(progress.best, float(lengths[i]))
+            better = scores[i] < progress.best
+            best = min(progress.best, float(scores[i]))
             progress = Progress(progress.samples + 1, best, 0 if better else progress.idle + 1, progress.started)
-    return np.concatenate(kept)
+    return kept
 
 
 def sample_routes(
