@@ -28,9 +28,10 @@ class PlanCost:
     travel
         Sum of travel times only, s.
     makespan
-        Largest route cost, s (with windows, shifts or end points the
-        objective's makespan is the latest end time,
-        :func:`marsmarket.timing.plan_objective`).
+        Largest route cost, s; with windows, shifts, end points or
+        capacities the latest end time over rovers
+        (:attr:`marsmarket.timing.RouteSchedule.end_time`: waiting, the shift
+        start and the drive home count), as the ``makespan`` objective.
     routes
         Cost of each rover's route.
     """
@@ -126,10 +127,15 @@ class Plan:
         idx = self.to_indices(problem)
         costs = {r.id: problem.route_cost(k, seq) for k, (r, seq) in enumerate(zip(problem.rovers, idx, strict=True))}
         travel = sum(problem.route_travel(k, seq) for k, seq in enumerate(idx))
+        makespan = max(costs.values(), default=0.0)
+        if problem.constrained:  # waiting, a late shift start and the drive home count: the latest end time
+            from marsmarket.timing import route_schedule
+
+            makespan = max((route_schedule(problem, k, seq).end_time for k, seq in enumerate(idx)), default=0.0)
         return PlanCost(
             total=float(sum(costs.values())),
             travel=float(travel),
-            makespan=float(max(costs.values(), default=0.0)),
+            makespan=float(makespan),
             routes=MappingProxyType(costs),
         )
 

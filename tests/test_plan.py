@@ -50,3 +50,19 @@ def test_routes_are_immutable() -> None:
     plan = Plan({"r1": ["a"]})
     with pytest.raises(TypeError):
         plan.routes["r1"] = ()  # type: ignore[index]
+
+
+def test_makespan_under_windows_is_the_latest_end_time_waiting_and_return_counted() -> None:
+    """With windows and a return, a plan's makespan is the latest end time (waiting and the drive home count),
+    not the largest route cost; without constraints the two agree."""
+    from marsmarket.timing import route_schedule
+
+    rovers = (Rover("r", 0, 0, end="return"), Rover("s", 10, 0))
+    tasks = (Task("a", 3, 4, duration=1.0, window=(50.0, 60.0)), Task("b", 10, 1))
+    p = Problem(rovers, tasks)
+    plan = Plan({"r": ["a"], "s": ["b"]})
+    ends = [route_schedule(p, 0, [0]).end_time, route_schedule(p, 1, [1]).end_time]
+    assert plan.makespan(p) == max(ends) == 56.0  # waits until 50, serves 1 s, drives 5 s home
+    assert max(plan.evaluate(p).routes.values()) < plan.makespan(p)
+    free = Problem((Rover("r", 0, 0), Rover("s", 10, 0)), (Task("a", 3, 4, duration=1.0), Task("b", 10, 1)))
+    assert plan.makespan(free) == max(plan.evaluate(free).routes.values()) == 6.0
