@@ -155,7 +155,8 @@ def constrain(
     windows
         Each rock is lit for ``windows`` seconds, opening uniformly at random
         in ``[0, horizon - windows]``; the horizon is ``shift``, else one
-        :data:`SOL`.  ``None``: no windows.
+        :data:`SOL`.  ``None``: no windows.  The two halves of a joint
+        rock (``together``) share one window.
     shift
         Every rover's shift is ``[0, shift]`` s (a sol is :data:`SOL`).  ``None``: no shift.
     returns
@@ -184,6 +185,10 @@ def constrain(
         capacity = integer(capacity, "capacity", low=0, high=1_000_000)
     rng = np.random.default_rng([int(seed), 27])
     opens = rng.random(problem.n_tasks) * (horizon - (windows or 0.0))
+    for j, t in enumerate(problem.tasks):  # a joint rock's two halves are lit together: the first half's window
+        k = problem.task_index.get(t.together) if t.together is not None else None
+        if k is not None and k < j:
+            opens[j] = opens[k]
     tasks = tuple(
         replace(
             t,

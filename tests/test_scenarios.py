@@ -66,3 +66,13 @@ def test_joint_refuses_more_pairs_than_rocks_and_one_rover() -> None:
         joint(0, rocks=2, pairs=3)
     with pytest.raises(InputError, match="rovers"):
         joint(0, rovers=1)
+
+
+def test_the_halves_of_a_joint_rock_share_one_window() -> None:
+    """Under --windows the two halves of a joint rock are lit together (their instruments measure at once)."""
+    from marsmarket.scenarios import constrain
+
+    p = constrain(joint(1, rocks=10, rovers=3), 0, windows=300.0, shift=2000.0)
+    pairs = [(t, p.tasks[p.task_index[t.together]]) for t in p.tasks if t.together is not None]
+    assert pairs and all(a.window == b.window for a, b in pairs)
+    assert len({t.window for t in p.tasks}) > 1  # the rocks' windows still differ
